@@ -1,0 +1,5 @@
+import sys
+
+from canav.cli import main
+
+sys.exit(main())

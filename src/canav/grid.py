@@ -1,0 +1,161 @@
+"""Occupancy grids, cells and the eight headings (SPEC §1).
+
+Arrays are indexed ``a[iy, ix]``; ``iy = 0`` is the **bottom** row, as in ROS map_server. Cell
+``(ix, iy)`` has its centre at ``origin + (ix + 0.5, iy + 0.5) * cell_size``. Heading index ``k``
+points at angle ``k * 45°`` counter-clockwise from +x: 0 E, 1 NE, 2 N, 3 NW, 4 W, 5 SW, 6 S, 7 SE.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import NamedTuple
+
+import numpy as np
+
+from canav.errors import InputError
+
+#: (dx, dy) of heading k.
+HEADING_STEPS: tuple[tuple[int, int], ...] = (
+    (1, 0), (1, 1), (0, 1), (-1, 1), (-1, 0), (-1, -1), (0, -1), (1, -1),
+)
+HEADING_NAMES: tuple[str, ...] = ("E", "NE", "N", "NW", "W", "SW", "S", "SE")
+DEFAULT_CELL_SIZE = 0.07
+
+
+class Cell(NamedTuple):
+    """A grid cell: column ``ix`` (0 = left), row ``iy`` (0 = bottom)."""
+
+    ix: int
+    iy: int
+
+
+def as_cell(value, name: str = "cell") -> Cell:
+    """Convert ``(ix, iy)`` (tuple, list, array) to :class:`Cell`, checking it is two integers."""
+    try:
+        ix, iy = value
+    except (TypeError, ValueError):
+        raise InputError(f"{name}: expected two integers (ix, iy), got {value!r}") from None
+    if not all(isinstance(v, (int, np.integer)) and not isinstance(v, bool) for v in (ix, iy)):
+        raise InputError(f"{name}: expected two integers (ix, iy), got {value!r}")
+    return Cell(int(ix), int(iy))
+
+
+def heading_angle(k: int) -> float:
+    """Angle in radians of heading index ``k``."""
+    return (k % 8) * math.pi / 4.0
+
+
+def snap_heading(theta: float) -> int:
+    """The heading index nearest to angle ``theta`` (radians)."""
+    return int(round(theta / (math.pi / 4.0))) % 8
+
+
+def parse_heading(value, name: str = "heading") -> int:
+    """A heading given as an index 0..7 or a compass name (``"E"``, ``"NE"`` ...)."""
+    if isinstance(value, str):
+        v = value.strip().upper()
+        if v in HEADING_NAMES:
+            return HEADING_NAMES.index(v)
+        if v.lstrip("-").isdigit():
+            value = int(v)
+        else:
+            raise InputError(f"{name}: unknown heading {value!r} (use 0..7 or one of {', '.join(HEADING_NAMES)})")
+    if isinstance(value, (int, np.integer)) and not isinstance(value, bool) and 0 <= int(value) <= 7:
+        return int(value)
+    raise InputError(f"{name}: heading must be an index 0..7 or a compass name, got {value!r}")
+
+
+def check_positive(value, name: str) -> float:
+    """Return ``value`` as a float, or raise :class:`InputError` unless it is finite and > 0."""
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise InputError(f"{name}: expected a positive number, got {value!r}") from None
+    if not math.isfinite(v) or v <= 0:
+        raise InputError(f"{name}: must be a positive number, got {value!r}")
+    return v
+
+
+@dataclass(frozen=True, eq=False)
+class GridMap:
+    """An occupancy grid for planning.
+
+    Parameters
+    ----------
+    obstacles : bool array (ny, nx)
+        True where a cell is a real obstacle (unknown space counts as obstacle for planning).
+    cell_size : float
+        Side of a square cell in metres.
+    origin : (float, float)
+        World position of the lower-left corner of cell (0, 0).
+    source : str
+        Where the map came from (file name or ``"<text>"``), used in messages.
+
+    Examples
+    --------
+    >>> g = GridMap(np.zeros((2, 3), bool), cell_size=0.1)
+    >>> g.shape, g.cell_center((2, 1))
+    ((2, 3), (0.25, 0.15000000000000002))
+    """
+
+    obstacles: np.ndarray
+    cell_size: float = DEFAULT_CELL_SIZE
+    origin: tuple[float, float] = (0.0, 0.0)
+    source: str = "<memory>"
+    yaw: float = field(default=0.0)
+
+    def __post_init__(self):
+        obs = np.asarray(self.obstacles, dtype=bool)
+        if obs.ndim != 2 or obs.shape[0] == 0 or obs.shape[1] == 0:
+            raise InputError(f"{self.source}: a grid map needs a non-empty 2-D array, got shape {obs.shape}")
+        obs = obs.copy()
+        obs.flags.writeable = False
+        object.__setattr__(self, "obstacles", obs)
+        object.__setattr__(self, "cell_size", check_positive(self.cell_size, f"{self.source}: cell_size"))
+        ox, oy = self.origin
+        object.__setattr__(self, "origin", (float(ox), float(oy)))
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        """``(ny, nx)``."""
+        return self.obstacles.shape
+
+    @property
+    def nx(self) -> int:
+        return self.obstacles.shape[1]
+
+    @property
+    def ny(self) -> int:
+        return self.obstacles.shape[0]
+
+    @property
+    def width(self) -> float:
+        """Extent along x in metres."""
+        return self.nx * self.cell_size
+
+    @property
+    def height(self) -> float:
+        """Extent along y in metres."""
+        return self.ny * self.cell_size
+
+    def in_bounds(self, cell) -> bool:
+        ix, iy = cell
+        return 0 <= ix < self.nx and 0 <= iy < self.ny
+
+    def is_obstacle(self, cell) -> bool:
+        ix, iy = cell
+        return bool(self.obstacles[iy, ix])
+
+    def cell_center(self, cell) -> tuple[float, float]:
+        """World coordinates (m) of the centre of ``cell``."""
+        ix, iy = cell
+        return (self.origin[0] + (ix + 0.5) * self.cell_size,
+                self.origin[1] + (iy + 0.5) * self.cell_size)
+
+    def world_to_cell(self, x: float, y: float) -> Cell:
+        """The cell containing world point ``(x, y)`` (may be out of bounds; check with :meth:`in_bounds`)."""
+        return Cell(int(math.floor((x - self.origin[0]) / self.cell_size)),
+                    int(math.floor((y - self.origin[1]) / self.cell_size)))
+
+    def with_obstacles(self, obstacles: np.ndarray) -> "GridMap":
+        return GridMap(obstacles, self.cell_size, self.origin, self.source, self.yaw)
