@@ -1,0 +1,408 @@
+"""Monte Carlo machinery: job specs, per-run seeds, local or Dask execution, a resumable run store.
+
+A *job* is one unit of work identified by a unique ``key`` (e.g. ``"run-000042"``) with
+JSON-serialisable ``params``. A *job function* ``fn(params) -> list[dict]`` turns it into rows
+(one per approach, say). Jobs are grouped in batches; each batch runs in one worker (in process,
+in a :class:`concurrent.futures.ProcessPoolExecutor`, or on a Dask cluster) and, when it comes
+back, its rows are appended to the :class:`RunStore` as one small fsynced part file. ``resume``
+skips the jobs whose key is already in the store, so a killed run loses nothing that was written.
+
+Seeds
+-----
+Every random stream of run ``i`` is derived from ``(base_seed, i)`` alone with
+:class:`numpy.random.SeedSequence` (:func:`run_seeds`): the same run index gives the same result
+in any order, with any number of workers, locally or on Dask, resumed or not — bit for bit.
+
+Examples
+--------
+>>> from canav.experiment.montecarlo import Job, execute, run_seeds
+>>> s = run_seeds(0, 3)
+>>> s == run_seeds(0, 3) and s != run_seeds(0, 4)
+True
+"""
+from __future__ import annotations
+
+import json
+import math
+import os
+import shutil
+import tempfile
+import time
+import uuid
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from canav.errors import InputError
+
+#: names of the independent streams of one run, in spawn order (never reorder: it changes seeds)
+STREAMS = ("robot", "calibration", "navigation", "spare")
+
+JobFn = Callable[[Mapping[str, Any]], list[dict]]
+
+
+# --------------------------------------------------------------------------------------- seeds
+def check_seed(seed: Any, name: str = "--seed") -> int:
+    """Return ``seed`` as a non-negative int or raise :class:`InputError` naming ``name``."""
+    bad = InputError(f"{name}: expected a non-negative integer, got {seed!r}")
+    if isinstance(seed, bool):
+        raise bad
+    if isinstance(seed, (int, np.integer)):
+        value = int(seed)
+    elif isinstance(seed, str) and seed.strip().isdigit():
+        value = int(seed)
+    else:
+        raise bad
+    if value < 0:
+        raise bad
+    return value
+
+
+def run_seeds(base_seed: int, index: int) -> dict[str, int]:
+    """Seeds of run ``index`` of an experiment with ``base_seed``, one per stream of :data:`STREAMS`.
+
+    Each is a 64-bit integer from ``SeedSequence(base_seed, spawn_key=(index,)).spawn(...)``:
+    independent of every other run index and of the order or place the run is computed in.
+
+    Parameters
+    ----------
+    base_seed : int
+        The experiment's seed (``--seed``), >= 0.
+    index : int
+        The run index, >= 0.
+
+    Returns
+    -------
+    dict
+        ``{"robot": ..., "calibration": ..., "navigation": ..., "spare": ...}``.
+
+    Examples
+    --------
+    >>> sorted(run_seeds(7, 0))
+    ['calibration', 'navigation', 'robot', 'spare']
+    """
+    base_seed = check_seed(base_seed, "seed")
+    index = check_seed(index, "run index")
+    ss = np.random.SeedSequence(entropy=base_seed, spawn_key=(index,))
+    children = ss.spawn(len(STREAMS))
+    return {name: int(c.generate_state(1, np.uint64)[0]) for name, c in zip(STREAMS, children)}
+
+
+# ---------------------------------------------------------------------------------------- jobs
+@dataclass(frozen=True)
+class Job:
+    """One unit of work: a unique ``key`` and JSON-serialisable ``params`` for the job function."""
+
+    key: str
+    params: Mapping[str, Any] = field(default_factory=dict)
+
+
+def _plain(value: Any) -> Any:
+    """numpy scalars/arrays -> plain Python, so rows serialise to JSON exactly."""
+    if isinstance(value, dict):
+        return {str(k): _plain(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_plain(v) for v in value]
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    return value
+
+
+def run_batch(fn: JobFn, batch: Sequence[Job]) -> list[tuple[str, list[dict]]]:
+    """Run the jobs of one batch in order (this is what a worker executes)."""
+    out = []
+    for job in batch:
+        rows = fn(job.params)
+        out.append((job.key, [_plain(dict(r)) for r in rows]))
+    return out
+
+
+# ----------------------------------------------------------------------------------- run store
+def _fsync_dir(path: Path) -> None:
+    try:
+        fd = os.open(path, os.O_RDONLY)
+    except OSError:  # pragma: no cover - platforms without directory fds
+        return
+    try:
+        os.fsync(fd)
+    except OSError:  # pragma: no cover
+        pass
+    finally:
+        os.close(fd)
+
+
+def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> None:
+    """Write ``data`` to ``path`` atomically: temp file in the same directory, fsync, os.replace."""
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except OSError:
+            pass
+        raise
+    _fsync_dir(path.parent)
+
+
+def atomic_write_text(path: str | os.PathLike, text: str) -> None:
+    """Text version of :func:`atomic_write_bytes` (UTF-8)."""
+    atomic_write_bytes(path, text.encode("utf-8"))
+
+
+def prepare_out_dir(out: str | os.PathLike, option: str = "--out") -> Path:
+    """Create ``out`` if needed and check it is a writable directory, else :class:`InputError`."""
+    path = Path(out)
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise InputError(f"{option} {path}: cannot create directory ({exc.strerror or exc})") from None
+    if not path.is_dir():
+        raise InputError(f"{option} {path}: not a directory")
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=".canav-write-test.", dir=path)
+        os.close(fd)
+        os.unlink(tmp)
+    except OSError as exc:
+        raise InputError(f"{option} {path}: directory is not writable ({exc.strerror or exc})") from None
+    return path
+
+
+class RunStore:
+    """Append-only store of finished jobs inside an output directory.
+
+    Layout: ``<directory>/meta.json`` (the configuration the runs belong to) and
+    ``<directory>/part-<n>-<id>.jsonl``, one per completed batch, each line
+    ``{"key": ..., "rows": [...]}``. Part files are written atomically (temp + fsync + rename),
+    so a part is either complete or absent.
+
+    Parameters
+    ----------
+    directory : path
+        The store's directory (created).
+    meta : dict
+        JSON-serialisable description of the experiment (everything that changes results). On
+        ``resume`` it must equal the stored one; otherwise the store is emptied and restarted.
+    resume : bool
+        Keep the runs already present (and skip them) instead of starting afresh.
+    """
+
+    def __init__(self, directory: str | os.PathLike, meta: Mapping[str, Any], *, resume: bool = False):
+        self.directory = Path(directory)
+        self.meta = json.loads(json.dumps(_plain(dict(meta)), sort_keys=True))
+        meta_path = self.directory / "meta.json"
+        if resume and meta_path.exists():
+            try:
+                old = json.loads(meta_path.read_text())
+            except (OSError, ValueError) as exc:
+                raise InputError(f"{meta_path}: unreadable run-store metadata ({exc})") from None
+            diff = sorted(k for k in set(old) | set(self.meta) if old.get(k) != self.meta.get(k))
+            if diff:
+                raise InputError(
+                    f"{meta_path}: --resume with different settings than the stored runs "
+                    f"(differs: {', '.join(diff)}); use another --out or drop --resume")
+        else:
+            if self.directory.exists():
+                shutil.rmtree(self.directory)
+        self.directory.mkdir(parents=True, exist_ok=True)
+        atomic_write_text(meta_path, json.dumps(self.meta, sort_keys=True, indent=1) + "\n")
+        self._parts = len(list(self.directory.glob("part-*.jsonl")))
+
+    def load(self) -> dict[str, list[dict]]:
+        """All finished jobs: ``{key: rows}`` (a key present twice keeps its first record)."""
+        done: dict[str, list[dict]] = {}
+        for part in sorted(self.directory.glob("part-*.jsonl")):
+            for line in part.read_text().splitlines():
+                if not line.strip():
+                    continue
+                rec = json.loads(line)
+                done.setdefault(rec["key"], rec["rows"])
+        return done
+
+    def append(self, results: Iterable[tuple[str, list[dict]]]) -> None:
+        """Write one batch of finished jobs as a new part file (atomic, fsynced)."""
+        lines = [json.dumps({"key": k, "rows": rows}, allow_nan=True) for k, rows in results]
+        if not lines:
+            return
+        name = f"part-{self._parts:06d}-{uuid.uuid4().hex[:8]}.jsonl"
+        atomic_write_text(self.directory / name, "\n".join(lines) + "\n")
+        self._parts += 1
+
+
+# ----------------------------------------------------------------------------------- execution
+def _batches(jobs: Sequence[Job], size: int) -> list[list[Job]]:
+    return [list(jobs[i:i + size]) for i in range(0, len(jobs), size)]
+
+
+def default_chunk_size(n_jobs: int, workers: int, *, per_worker: int = 4, cap: int = 64) -> int:
+    """Batch size so each worker gets about ``per_worker`` batches (small overhead, good balance)."""
+    if n_jobs <= 0:
+        return 1
+    return max(1, min(cap, math.ceil(n_jobs / (max(1, workers) * per_worker))))
+
+
+def connect(scheduler: str, *, timeout_s: float = 5.0):
+    """Connect to a running Dask scheduler, or raise :class:`InputError` with one clear line."""
+    try:
+        from distributed import Client
+    except ImportError as exc:  # pragma: no cover - distributed is a dependency
+        raise InputError(f"--scheduler {scheduler}: dask.distributed is not installed ({exc})") from None
+    if "://" not in scheduler and ":" not in scheduler:
+        raise InputError(f"--scheduler {scheduler!r}: expected an address like tcp://HOST:PORT")
+    try:
+        return Client(scheduler, timeout=f"{timeout_s}s", set_as_default=False)
+    except Exception as exc:  # OSError, TimeoutError, ValueError from address parsing, ...
+        msg = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        raise InputError(f"--scheduler {scheduler}: cannot connect to a Dask scheduler "
+                         f"within {timeout_s:g} s ({msg})") from None
+
+
+@dataclass
+class ExecutionReport:
+    """What :func:`execute` did: jobs skipped (already stored), run, wall time, where."""
+
+    total: int = 0
+    skipped: int = 0
+    run: int = 0
+    wall_s: float = 0.0
+    workers: int = 1
+    where: str = "local"
+
+
+def execute(fn: JobFn, jobs: Sequence[Job], *, workers: int | None = None,
+            scheduler: str | None = None, store: RunStore | None = None,
+            chunk_size: int | None = None,
+            progress: Callable[[int], None] | None = None,
+            report: ExecutionReport | None = None) -> list[tuple[str, list[dict]]]:
+    """Run ``fn`` over ``jobs`` and return ``[(key, rows), ...]`` in the order of ``jobs``.
+
+    Parameters
+    ----------
+    fn : callable
+        Top-level (picklable) function ``fn(params) -> list[dict]``; must be deterministic in
+        ``params`` (derive every seed from them, e.g. with :func:`run_seeds`).
+    jobs : sequence of Job
+        Unique keys.
+    workers : int, optional
+        Local processes (default: the number of cores). 1 runs in this process.
+    scheduler : str, optional
+        Address of a running Dask scheduler (``tcp://HOST:PORT``); overrides ``workers``.
+    store : RunStore, optional
+        Where finished batches are appended; jobs already in it are skipped (resume).
+    chunk_size : int, optional
+        Jobs per batch (default :func:`default_chunk_size`).
+    progress : callable, optional
+        Called with the number of jobs just finished (also for the skipped ones, once).
+    report : ExecutionReport, optional
+        Filled in with counts and wall time.
+
+    Returns
+    -------
+    list of (str, list of dict)
+    """
+    t0 = time.perf_counter()
+    keys = [j.key for j in jobs]
+    if len(set(keys)) != len(keys):
+        raise ValueError("job keys must be unique")
+    done = store.load() if store is not None else {}
+    done = {k: v for k, v in done.items() if k in set(keys)}
+    todo = [j for j in jobs if j.key not in done]
+    if progress and done:
+        progress(len(done))
+    workers = int(workers or os.cpu_count() or 1)
+    if workers < 1:
+        raise InputError(f"--jobs: expected a positive integer, got {workers}")
+    rep = report if report is not None else ExecutionReport()
+    rep.total, rep.skipped, rep.run, rep.workers = len(jobs), len(done), len(todo), workers
+    results: dict[str, list[dict]] = dict(done)
+
+    def finish(batch_result):
+        if store is not None:
+            store.append(batch_result)
+        for k, rows in batch_result:
+            results[k] = rows
+        if progress:
+            progress(len(batch_result))
+
+    if todo:
+        if scheduler:
+            client = connect(scheduler)
+            try:
+                from distributed import as_completed
+                n_workers = max(1, sum(w.get("nthreads", 1) for w in
+                                       client.scheduler_info().get("workers", {}).values()))
+                rep.workers, rep.where = n_workers, f"dask {scheduler}"
+                size = chunk_size or default_chunk_size(len(todo), n_workers)
+                futures = [client.submit(run_batch, fn, b, pure=False) for b in _batches(todo, size)]
+                for fut in as_completed(futures, loop=client.loop):
+                    finish(fut.result())
+            finally:
+                client.close()
+        elif workers == 1 or len(todo) == 1:
+            size = chunk_size or default_chunk_size(len(todo), 1, per_worker=8)
+            for b in _batches(todo, size):
+                finish(run_batch(fn, b))
+        else:
+            import multiprocessing as mp
+            from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+
+            size = chunk_size or default_chunk_size(len(todo), workers)
+            batches = _batches(todo, size)
+            rep.where = f"local x{workers}"
+            # "spawn": safe with threads in the parent (rich's refresh thread, Dask, numba)
+            with ProcessPoolExecutor(max_workers=min(workers, len(batches)),
+                                     mp_context=mp.get_context("spawn")) as pool:
+                pending = {pool.submit(run_batch, fn, b) for b in batches}
+                while pending:
+                    finished, pending = wait(pending, return_when=FIRST_COMPLETED)
+                    for fut in finished:
+                        finish(fut.result())
+    rep.wall_s = time.perf_counter() - t0
+    return [(k, results[k]) for k in keys]
+
+
+def flatten(results: Iterable[tuple[str, list[dict]]]) -> list[dict]:
+    """Rows of :func:`execute`'s result, in job order."""
+    return [row for _, rows in results for row in rows]
+
+
+def progress_bar(total: int, *, description: str = "runs", enabled: bool = True):
+    """A context manager yielding ``advance(n)``: rich progress (rate, ETA) when on a TTY.
+
+    Disabled (a no-op ``advance``) when ``enabled`` is false or stderr is not a terminal.
+    """
+    import contextlib
+    import sys
+
+    @contextlib.contextmanager
+    def _bar():
+        if not enabled or not sys.stderr.isatty():
+            yield lambda n: None
+            return
+        from rich.console import Console
+        from rich.progress import (BarColumn, MofNCompleteColumn, Progress, TextColumn,
+                                   TimeElapsedColumn, TimeRemainingColumn)
+
+        class _Rate(TextColumn):
+            def render(self, task):  # runs per second
+                speed = task.finished_speed or task.speed
+                from rich.text import Text
+                return Text(f"{speed:6.1f} jobs/s" if speed else "   ... jobs/s")
+
+        cols = [TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
+                _Rate(""), TimeElapsedColumn(), TextColumn("ETA"), TimeRemainingColumn()]
+        with Progress(*cols, console=Console(stderr=True), transient=False) as prog:
+            task = prog.add_task(description, total=total)
+            yield lambda n: prog.advance(task, n)
+
+    return _bar()
