@@ -1,0 +1,59 @@
+"""``canav plan SCENARIO_OR_MAP``: plan a route and show it."""
+from __future__ import annotations
+
+import click
+
+from canav.commands.common import echo_json, model_option, parse_cell_option
+from canav.grid import HEADING_NAMES
+
+
+@click.command("plan")
+@click.argument("scenario_or_map")
+@model_option
+@click.option("--start", help="Start cell IX,IY (default: the scenario's).")
+@click.option("--goal", help="Goal cell IX,IY (default: the scenario's).")
+@click.option("--heading", help="Start heading: 0..7 or E, NE, N, NW, W, SW, S, SE.")
+@click.option("--cell-size", type=float, help="Planning cell side in metres (ROS maps are resampled).")
+@click.option("--enlarge", "enlarge", type=int, metavar="K", help="Safety-area growth steps (default 1).")
+@click.option("--neighbourhood", type=click.Choice(["moore", "von_neumann"]), default=None)
+@click.option("--figure", type=click.Path(dir_okay=False), help="Write a PNG of the plan.")
+@click.option("--shade", is_flag=True, help="Shade the figure with the goal-distance field.")
+@click.option("--json", "as_json", is_flag=True, help="Print the plan as JSON.")
+def command(scenario_or_map, model, start, goal, heading, cell_size, enlarge, neighbourhood, figure, shade, as_json):
+    """Plan a route with the Behring or Oliveira cellular automaton.
+
+    SCENARIO_OR_MAP is a built-in scenario (paper-9x18), a scenario TOML, a text map or a ROS
+    map_server YAML.
+    """
+    from canav.experiment.scenario import load_scenario, make_scenario
+    from canav.maps.text import format_grid
+    from canav.planning import plan
+
+    s = load_scenario(scenario_or_map, cell_size=cell_size)
+    start_cell = parse_cell_option(start, "--start") or s.start
+    goal_cell = parse_cell_option(goal, "--goal") or s.goal
+    if start or goal:
+        s = make_scenario(s.grid, start_cell, goal_cell, heading=s.heading, name=s.name, source="--start/--goal",
+                          planner=s.planner)
+    p = plan(s, model=model, heading=heading, enlarge=enlarge, neighbourhood=neighbourhood)
+    if figure:
+        from canav.viz.grid_figure import plan_figure, save_figure
+        save_figure(plan_figure(s.grid, p, shade=shade), figure)
+    if as_json:
+        echo_json(p.to_json())
+        return 0
+    g = s.grid
+    if g.nx <= 200 and g.ny <= 200:
+        click.echo(format_grid(g, start=p.start, goal=p.goal, enlarged=p.fields["enlarged"], path=p.cells))
+        click.echo("  (# obstacle, + safety area, * path, S start, G goal)")
+    click.echo(f"model      {p.model}")
+    click.echo(f"map        {g.nx} x {g.ny} cells of {g.cell_size:g} m")
+    click.echo(f"start      ({p.start.ix}, {p.start.iy}) facing {HEADING_NAMES[p.heading]}   "
+               f"goal ({p.goal.ix}, {p.goal.iy})")
+    click.echo(f"moves      {p.moves}: {' '.join(HEADING_NAMES[k] for k in p.headings)}")
+    click.echo(f"length     {p.length_m:.3f} m")
+    click.echo(f"turns      {p.turns}")
+    click.echo(f"CA steps   {p.ca_steps}")
+    if figure:
+        click.echo(f"figure     {figure}")
+    return 0

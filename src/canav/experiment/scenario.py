@@ -1,0 +1,234 @@
+"""Scenarios: a map, a start and goal, planner, robot and run settings, read from TOML.
+
+A scenario file looks like this (every key is optional except the map)::
+
+    name = "my-room"
+    cell_size = 0.07              # planning cell side (m); ROS maps are resampled to it
+
+    [map]
+    text = '''                    # an inline text map (S start, G goal may be marked) ...
+    .S..#
+    ....G
+    '''
+    # file = "room.yaml"          # ... or a map file: text map, or ROS map_server YAML,
+                                  # relative to this TOML's folder
+
+    [start]
+    cell = [1, 1]                 # or world = [x, y] in metres
+    heading = "E"                 # index 0..7 or E, NE, N, NW, W, SW, S, SE
+
+    [goal]
+    cell = [4, 0]                 # or world = [x, y]
+
+    [planner]                     # canav.planning.PlannerConfig fields
+    model = "behring"
+    enlarge = 1
+
+    [robot]                       # canav.robot.load_robot(preset, **overrides)
+    preset = "epuck-webots"
+
+    [run]                         # seed, max_time_s, stuck_time_s
+
+Unknown keys are errors. Built-in scenarios (``paper-9x18``) load by name.
+"""
+from __future__ import annotations
+
+import tomllib
+from dataclasses import dataclass, field, replace
+from importlib import resources
+from pathlib import Path
+
+from canav.errors import InputError
+from canav.grid import Cell, GridMap, as_cell, check_positive, parse_heading
+from canav.planning.config import PlannerConfig
+
+TOP_KEYS = {"name", "description", "cell_size", "map", "start", "goal", "planner", "robot", "run"}
+MAP_KEYS = {"text", "file"}
+ENDPOINT_KEYS = {"cell", "world", "heading"}
+RUN_KEYS = {"seed", "max_time_s", "stuck_time_s"}
+
+
+@dataclass(frozen=True, eq=False)
+class Scenario:
+    """A navigation task: ``grid``, ``start`` and ``goal`` cells, start ``heading`` index, settings."""
+
+    name: str
+    grid: GridMap
+    start: Cell
+    goal: Cell
+    heading: int = 0
+    planner: PlannerConfig = field(default_factory=PlannerConfig)
+    robot: dict = field(default_factory=dict)
+    run: dict = field(default_factory=dict)
+    description: str = ""
+    source: str = "<memory>"
+
+    def with_(self, **changes) -> "Scenario":
+        return replace(self, **changes)
+
+
+def builtin_scenarios() -> list[str]:
+    """Names of the scenarios shipped with canav."""
+    folder = resources.files("canav") / "scenarios"
+    return sorted(p.name[:-5] for p in folder.iterdir() if p.name.endswith(".toml"))
+
+
+def load_scenario(name_or_path, *, cell_size: float | None = None) -> Scenario:
+    """Load a scenario by built-in name, from a TOML file, or from a map file (start/goal from the map).
+
+    Examples
+    --------
+    >>> s = load_scenario("paper-9x18")
+    >>> s.grid.shape, s.start, s.goal, s.heading
+    ((9, 18), Cell(ix=1, iy=7), Cell(ix=16, iy=2), 0)
+    """
+    if isinstance(name_or_path, Scenario):
+        return name_or_path
+    text = str(name_or_path)
+    if text in builtin_scenarios():
+        res = resources.files("canav") / "scenarios" / f"{text}.toml"
+        return parse_scenario(res.read_text(encoding="utf-8"), source=text, base=None, cell_size=cell_size)
+    path = Path(text)
+    if not path.exists():
+        raise InputError(f"{text}: no such scenario or map file (built-in scenarios: {', '.join(builtin_scenarios())})")
+    if path.suffix.lower() == ".toml":
+        try:
+            raw = path.read_text(encoding="utf-8")
+        except UnicodeDecodeError:
+            raise InputError(f"{path}: not a TOML text file") from None
+        return parse_scenario(raw, source=str(path), base=path.parent, cell_size=cell_size)
+    from canav.maps import load_map_with_endpoints
+    grid, start, goal = load_map_with_endpoints(path, cell_size=cell_size)
+    return make_scenario(grid, start, goal, name=path.stem, source=str(path))
+
+
+def make_scenario(grid: GridMap, start, goal, *, heading=0, name="scenario", source="<memory>",
+                  planner: PlannerConfig | None = None, robot=None, run=None, description="") -> Scenario:
+    """Build and check a :class:`Scenario` (start and goal inside the map and not on obstacles)."""
+    if start is None:
+        raise InputError(f"{source}: no start cell (mark 'S' in the map or give [start] cell/world or --start)")
+    if goal is None:
+        raise InputError(f"{source}: no goal cell (mark 'G' in the map or give [goal] cell/world or --goal)")
+    start, goal = as_cell(start, "start"), as_cell(goal, "goal")
+    for what, c in (("start", start), ("goal", goal)):
+        if not grid.in_bounds(c):
+            raise InputError(f"{source}: {what} cell ({c.ix}, {c.iy}) is outside the {grid.nx} x {grid.ny} map")
+        if grid.is_obstacle(c):
+            raise InputError(f"{source}: {what} cell ({c.ix}, {c.iy}) is on an obstacle")
+    return Scenario(name=name, grid=grid, start=start, goal=goal, heading=parse_heading(heading),
+                    planner=planner or PlannerConfig(), robot=dict(robot or {}), run=dict(run or {}),
+                    description=description, source=source)
+
+
+def _table(data: dict, key: str, source: str) -> dict:
+    value = data.get(key, {})
+    if not isinstance(value, dict):
+        raise InputError(f"{source}: [{key}] must be a table, got {type(value).__name__}")
+    return value
+
+
+def _check_keys(table: dict, allowed: set, source: str, prefix: str) -> None:
+    unknown = sorted(set(table) - allowed)
+    if unknown:
+        raise InputError(f"{source}: unknown key '{prefix}{unknown[0]}' (allowed: {', '.join(sorted(allowed))})")
+
+
+def parse_scenario(text: str, *, source: str, base: Path | None, cell_size: float | None = None) -> Scenario:
+    """Parse a scenario TOML document (``base``: folder for relative map paths)."""
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise InputError(f"{source}: TOML syntax error: {exc}") from None
+    _check_keys(data, TOP_KEYS, source, "")
+    cs = cell_size if cell_size is not None else data.get("cell_size")
+    if cs is not None:
+        cs = check_positive(cs, f"{source}: cell_size")
+
+    m = _table(data, "map", source)
+    _check_keys(m, MAP_KEYS, source, "map.")
+    if ("text" in m) == ("file" in m):
+        raise InputError(f"{source}: [map] needs exactly one of 'text' (inline map) or 'file' (map path)")
+    if "text" in m:
+        if not isinstance(m["text"], str):
+            raise InputError(f"{source}: map.text must be a string")
+        from canav.maps.text import parse_text_map
+        line = _line_of(text, "text")
+        tm = parse_text_map(m["text"], cell_size=cs, source=source, first_line=line)
+        grid, start, goal = tm.grid, tm.start, tm.goal
+    else:
+        if not isinstance(m["file"], str):
+            raise InputError(f"{source}: map.file must be a path string")
+        from canav.maps import load_map_with_endpoints
+        p = Path(m["file"])
+        if not p.is_absolute() and base is not None:
+            p = base / p
+        grid, start, goal = load_map_with_endpoints(p, cell_size=cs)
+
+    heading = 0
+    for key in ("start", "goal"):
+        t = _table(data, key, source)
+        _check_keys(t, ENDPOINT_KEYS if key == "start" else ENDPOINT_KEYS - {"heading"}, source, f"{key}.")
+        if "cell" in t and "world" in t:
+            raise InputError(f"{source}: [{key}] give either 'cell' or 'world', not both")
+        cell = None
+        if "cell" in t:
+            cell = as_cell(t["cell"], f"{source}: {key}.cell")
+        elif "world" in t:
+            w = t["world"]
+            if (not isinstance(w, list) or len(w) != 2
+                    or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in w)):
+                raise InputError(f"{source}: {key}.world must be [x, y] in metres, got {w!r}")
+            cell = grid.world_to_cell(float(w[0]), float(w[1]))
+        if cell is not None:
+            if key == "start":
+                start = cell
+            else:
+                goal = cell
+        if key == "start" and "heading" in t:
+            heading = parse_heading(t["heading"], f"{source}: start.heading")
+
+    p = _table(data, "planner", source)
+    fields = set(PlannerConfig.__dataclass_fields__)
+    _check_keys(p, fields, source, "planner.")
+    try:
+        planner = PlannerConfig(**p)
+    except InputError as exc:
+        raise InputError(f"{source}: planner.{exc}") from None
+
+    robot = _table(data, "robot", source)
+    _check_robot(robot, source)
+    run = _table(data, "run", source)
+    _check_keys(run, RUN_KEYS, source, "run.")
+    name = data.get("name", Path(source).stem)
+    if not isinstance(name, str):
+        raise InputError(f"{source}: name must be a string")
+    return make_scenario(grid, start, goal, heading=heading, name=name, source=source, planner=planner,
+                         robot=robot, run=run, description=str(data.get("description", "")))
+
+
+def _check_robot(table: dict, source: str) -> None:
+    """Validate a [robot] table with the robot loader (unknown keys and bad values are errors)."""
+    if not table:
+        return
+    try:
+        from canav.robot import load_robot
+    except ImportError:  # the robot package is optional for planning-only use
+        return
+    args = dict(table)
+    preset = args.pop("preset", None)
+    try:
+        load_robot(preset, **args)
+    except InputError as exc:
+        raise InputError(f"{source}: [robot] {exc}") from None
+    except TypeError as exc:
+        raise InputError(f"{source}: [robot] {exc}") from None
+
+
+def _line_of(text: str, key: str) -> int:
+    """Line (1-based) of the first line of an inline multi-line string value ``key = \"\"\"``."""
+    for i, line in enumerate(text.splitlines(), start=1):
+        s = line.strip()
+        if s.startswith(key) and "=" in s:
+            rest = s.split("=", 1)[1].strip()
+            return i + 1 if rest in ('"""', "'''") else i
+    return 1

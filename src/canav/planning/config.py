@@ -1,0 +1,61 @@
+"""Planner settings (a frozen dataclass) and their validation."""
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, replace
+
+from canav.errors import InputError
+
+MODELS = ("behring", "oliveira")
+NEIGHBOURHOODS = ("moore", "von_neumann")
+PROXIMITY_METRICS = ("chebyshev", "manhattan")
+
+
+@dataclass(frozen=True)
+class PlannerConfig:
+    """How to plan (SPEC §3–4).
+
+    Parameters
+    ----------
+    model : {"behring", "oliveira"}
+        Behring et al. (2000): plan once. Oliveira et al. (2015): three diffusions, re-plan.
+    enlarge : int
+        Safety-area growth steps k (obstacle value of a real obstacle is k + 1).
+    neighbourhood : {"moore", "von_neumann"}
+        Neighbourhood of the goal-distance diffusion and of the path's moves.
+    proximity : {"chebyshev", "manhattan"}
+        Obstacle-proximity measure used by the Oliveira tie-break inside safety areas.
+    replan_every : int
+        Oliveira: re-plan from the odometry estimate every this many moves (0 = never).
+    """
+
+    model: str = "behring"
+    enlarge: int = 1
+    neighbourhood: str = "moore"
+    proximity: str = "chebyshev"
+    replan_every: int = 5
+
+    def __post_init__(self):
+        check_choice(self.model, MODELS, "model")
+        check_choice(self.neighbourhood, NEIGHBOURHOODS, "neighbourhood")
+        check_choice(self.proximity, PROXIMITY_METRICS, "proximity")
+        check_count(self.enlarge, "enlarge")
+        check_count(self.replan_every, "replan_every")
+
+    def with_(self, **changes) -> "PlannerConfig":
+        """A copy with some fields changed (``None`` values are ignored)."""
+        return replace(self, **{k: v for k, v in changes.items() if v is not None})
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+def check_choice(value, choices, name: str) -> str:
+    if value not in choices:
+        raise InputError(f"{name}: unknown value {value!r} (choose from {', '.join(choices)})")
+    return value
+
+
+def check_count(value, name: str) -> int:
+    if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+        raise InputError(f"{name}: expected a whole number >= 0, got {value!r}")
+    return value

@@ -1,0 +1,57 @@
+import json
+import subprocess
+import sys
+
+from PIL import Image
+
+
+def test_plan_paper_text(cli):
+    code, out, err = cli("plan", "paper-9x18")
+    assert code == 0, err
+    assert "moves      27" in out
+    assert "length     2.093 m" in out
+    assert "turns      11" in out
+    assert "CA steps   29" in out
+    assert ".S.+#+" in out  # the safety area is drawn
+
+
+def test_plan_json(cli):
+    code, out, _ = cli("plan", "paper-9x18", "--json")
+    data = json.loads(out)
+    assert set(data) == {"cells", "headings", "length_m", "turns", "ca_steps"}
+    assert len(data["headings"]) == 27 and len(data["cells"]) == 28
+    assert data["cells"][0] == [1, 7] and data["cells"][-1] == [16, 2]
+    assert abs(data["length_m"] - 2.093) < 1e-3 and data["turns"] == 11
+
+
+def test_plan_options_and_figure(cli, tmp_path):
+    fig = tmp_path / "plan.png"
+    code, out, err = cli("plan", "paper-9x18", "--model", "oliveira", "--start", "0,0", "--goal", "17,8",
+                         "--enlarge", "0", "--figure", fig, "--shade", "--json")
+    assert code == 0, err
+    data = json.loads(out)
+    assert data["cells"][0] == [0, 0] and data["cells"][-1] == [17, 8]
+    with Image.open(fig) as im:
+        assert im.format == "PNG" and im.size[0] > 300
+
+
+def test_plan_user_errors_are_one_line_exit_2(cli, tmp_path):
+    for args in (["nope.toml"], ["paper-9x18", "--start", "a,b"], ["paper-9x18", "--start", "4,8"],
+                 ["paper-9x18", "--cell-size", "-1"], ["paper-9x18", "--figure", tmp_path / "no" / "x.png"]):
+        code, out, err = cli("plan", *args)
+        assert code == 2, (args, err)
+        assert err.count("\n") == 1 and err.startswith("canav: error: ") and "Traceback" not in err
+
+
+def test_plan_unreachable_exit_1(cli, tmp_path):
+    m = tmp_path / "m.txt"
+    m.write_text("S.#..\n..#.G\n")
+    code, _, err = cli("plan", m, "--enlarge", "0")
+    assert code == 1 and "unreachable" in err
+
+
+def test_python_dash_m_runs_the_same_cli():
+    r = subprocess.run([sys.executable, "-m", "canav", "plan", "paper-9x18", "--json"],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    assert len(json.loads(r.stdout)["headings"]) == 27
