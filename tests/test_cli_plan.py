@@ -55,3 +55,18 @@ def test_python_dash_m_runs_the_same_cli():
                        capture_output=True, text=True, timeout=120)
     assert r.returncode == 0, r.stderr
     assert len(json.loads(r.stdout)["headings"]) == 27
+
+
+def test_plan_on_a_real_ros_map(cli):
+    import pytest
+
+    from conftest import SHARED_MAPS
+    yaml = SHARED_MAPS / "turtlebot3-world" / "map.yaml"
+    if not yaml.exists():
+        pytest.skip("../shared/maps is not beside this checkout")
+    code, out, err = cli("plan", yaml, "--cell-size", "0.07", "--start", "115,135", "--goal", "170,149", "--json")
+    assert code == 0, err
+    data = json.loads(out)
+    assert data["cells"][0] == [115, 135] and data["cells"][-1] == [170, 149]
+    code, _, err = cli("plan", yaml, "--cell-size", "0.07", "--start", "0,0", "--goal", "170,149")
+    assert code == 2 and "start cell (0, 0) is on an obstacle" in err

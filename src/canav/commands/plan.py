@@ -25,16 +25,12 @@ def command(scenario_or_map, model, start, goal, heading, cell_size, enlarge, ne
     SCENARIO_OR_MAP is a built-in scenario (paper-9x18), a scenario TOML, a text map or a ROS
     map_server YAML.
     """
-    from canav.experiment.scenario import load_scenario, make_scenario
+    from canav.experiment.scenario import load_scenario
     from canav.maps.text import format_grid
     from canav.planning import plan
 
-    s = load_scenario(scenario_or_map, cell_size=cell_size)
-    start_cell = parse_cell_option(start, "--start") or s.start
-    goal_cell = parse_cell_option(goal, "--goal") or s.goal
-    if start or goal:
-        s = make_scenario(s.grid, start_cell, goal_cell, heading=s.heading, name=s.name, source="--start/--goal",
-                          planner=s.planner)
+    s = load_scenario(scenario_or_map, cell_size=cell_size, start=parse_cell_option(start, "--start"),
+                      goal=parse_cell_option(goal, "--goal"))
     p = plan(s, model=model, heading=heading, enlarge=enlarge, neighbourhood=neighbourhood)
     if figure:
         from canav.viz.grid_figure import plan_figure, save_figure

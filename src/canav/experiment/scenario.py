@@ -73,8 +73,12 @@ def builtin_scenarios() -> list[str]:
     return sorted(p.name[:-5] for p in folder.iterdir() if p.name.endswith(".toml"))
 
 
-def load_scenario(name_or_path, *, cell_size: float | None = None) -> Scenario:
+def load_scenario(name_or_path, *, cell_size: float | None = None, start=None, goal=None,
+                  heading=None) -> Scenario:
     """Load a scenario by built-in name, from a TOML file, or from a map file (start/goal from the map).
+
+    ``cell_size``, ``start``, ``goal`` (cells) and ``heading`` override what the file says; a map
+    file without ``S``/``G`` marks needs ``start`` and ``goal`` here.
 
     Examples
     --------
@@ -82,12 +86,19 @@ def load_scenario(name_or_path, *, cell_size: float | None = None) -> Scenario:
     >>> s.grid.shape, s.start, s.goal, s.heading
     ((9, 18), Cell(ix=1, iy=7), Cell(ix=16, iy=2), 0)
     """
+    over = {"start": start, "goal": goal, "heading": heading}
     if isinstance(name_or_path, Scenario):
-        return name_or_path
+        s = name_or_path
+        if all(v is None for v in over.values()):
+            return s
+        return make_scenario(s.grid, start or s.start, goal or s.goal,
+                             heading=s.heading if heading is None else heading, name=s.name,
+                             source=s.source, planner=s.planner, robot=s.robot, run=s.run,
+                             description=s.description)
     text = str(name_or_path)
     if text in builtin_scenarios():
         res = resources.files("canav") / "scenarios" / f"{text}.toml"
-        return parse_scenario(res.read_text(encoding="utf-8"), source=text, base=None, cell_size=cell_size)
+        return parse_scenario(res.read_text(encoding="utf-8"), source=text, base=None, cell_size=cell_size, **over)
     path = Path(text)
     if not path.exists():
         raise InputError(f"{text}: no such scenario or map file (built-in scenarios: {', '.join(builtin_scenarios())})")
@@ -96,10 +107,11 @@ def load_scenario(name_or_path, *, cell_size: float | None = None) -> Scenario:
             raw = path.read_text(encoding="utf-8")
         except UnicodeDecodeError:
             raise InputError(f"{path}: not a TOML text file") from None
-        return parse_scenario(raw, source=str(path), base=path.parent, cell_size=cell_size)
+        return parse_scenario(raw, source=str(path), base=path.parent, cell_size=cell_size, **over)
     from canav.maps import load_map_with_endpoints
-    grid, start, goal = load_map_with_endpoints(path, cell_size=cell_size)
-    return make_scenario(grid, start, goal, name=path.stem, source=str(path))
+    grid, map_start, map_goal = load_map_with_endpoints(path, cell_size=cell_size)
+    return make_scenario(grid, start or map_start, goal or map_goal, heading=heading or 0,
+                         name=path.stem, source=str(path))
 
 
 def make_scenario(grid: GridMap, start, goal, *, heading=0, name="scenario", source="<memory>",
@@ -133,8 +145,10 @@ def _check_keys(table: dict, allowed: set, source: str, prefix: str) -> None:
         raise InputError(f"{source}: unknown key '{prefix}{unknown[0]}' (allowed: {', '.join(sorted(allowed))})")
 
 
-def parse_scenario(text: str, *, source: str, base: Path | None, cell_size: float | None = None) -> Scenario:
-    """Parse a scenario TOML document (``base``: folder for relative map paths)."""
+def parse_scenario(text: str, *, source: str, base: Path | None, cell_size: float | None = None,
+                   start=None, goal=None, heading=None) -> Scenario:
+    """Parse a scenario TOML document (``base``: folder for relative map paths; the other keywords override it)."""
+    over_start, over_goal, over_heading = start, goal, heading
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
@@ -202,6 +216,12 @@ def parse_scenario(text: str, *, source: str, base: Path | None, cell_size: floa
     name = data.get("name", Path(source).stem)
     if not isinstance(name, str):
         raise InputError(f"{source}: name must be a string")
+    if over_start is not None:
+        start = over_start
+    if over_goal is not None:
+        goal = over_goal
+    if over_heading is not None:
+        heading = over_heading
     return make_scenario(grid, start, goal, heading=heading, name=name, source=source, planner=planner,
                          robot=robot, run=run, description=str(data.get("description", "")))
 
