@@ -117,7 +117,7 @@ def test_distance_to_free_fast_equals_reference(obs, neighbourhood, seed, source
 
 
 @SETTINGS
-@given(maps(), st.integers(0, 6), st.integers(0, 1000))
+@given(maps(), st.sampled_from([0, 1, 1, 2, 3, 5, 16, 17, 25]), st.integers(0, 1000))
 def test_enlarge_fast_equals_reference(obs, steps, seed):
     keep = [c for c in (pick_free(obs, "random", np.random.default_rng(seed)),
                         pick_free(obs, "corner", np.random.default_rng(seed))) if c is not None]
@@ -126,10 +126,18 @@ def test_enlarge_fast_equals_reference(obs, steps, seed):
     assert fast.dtype == ref.dtype == np.int16
     np.testing.assert_array_equal(fast, ref)
     # the value is max(k + 1 - Chebyshev distance, 0), keep cells reset to 0
-    expected = np.maximum(steps + 1 - ca.obstacle_proximity_reference(obs), 0)
+    # (no obstacle at all: nothing is enlarged, whatever the proximity sentinel)
+    expected = np.maximum(steps + 1 - ca.obstacle_proximity_reference(obs), 0) * obs.any()
     for c in keep:
         expected[c.iy, c.ix] = 0
     np.testing.assert_array_equal(fast, expected)
+
+
+def test_enlarge_larger_map_every_k():
+    # both fast paths (summed separable dilations for small k, chamfer sweep beyond) vs the CA
+    obs = np.random.default_rng(3).random((97, 131)) < 0.004
+    for k in range(0, 21):
+        np.testing.assert_array_equal(ca.enlarge(obs, k), ca.enlarge_reference(obs, k))
 
 
 @SETTINGS

@@ -291,6 +291,71 @@ def _enlarge_kernel(obstacles, n, out):  # pragma: no cover - compiled
             out[iy, ix] = n - out[iy, ix]
 
 
+@njit(cache=True)
+def _hdilate_row(src, iy, hrow):  # pragma: no cover - compiled
+    """``hrow`` = row ``iy`` of ``src`` dilated by 1 along x (clipped at the border)."""
+    nx = src.shape[1]
+    if nx == 1:
+        hrow[0] = src[iy, 0]
+        return
+    hrow[0] = src[iy, 0] | src[iy, 1]
+    for ix in range(1, nx - 1):
+        hrow[ix] = src[iy, ix - 1] | src[iy, ix] | src[iy, ix + 1]
+    hrow[nx - 1] = src[iy, nx - 2] | src[iy, nx - 1]
+
+
+@njit(cache=True)
+def _dilate_step(src, dst, write_dst, first, hbuf, out):  # pragma: no cover - compiled
+    """One Moore growth step: D = ``src`` dilated by the 3x3 block (clipped at the border).
+
+    ``out += D`` (``out = src + D`` when ``first``); D is stored in ``dst`` only if ``write_dst``.
+    Separable (a horizontal then a vertical 3-max), using a ring of three horizontally dilated
+    rows in ``hbuf`` (3, nx), so no full-size scratch image is needed; the inner loops are
+    branch-free uint8 code the compiler vectorises.
+    """
+    ny, nx = src.shape
+    _hdilate_row(src, 0, hbuf[0])
+    for iy in range(ny):
+        if iy + 1 < ny:
+            _hdilate_row(src, iy + 1, hbuf[(iy + 1) % 3])
+        here = hbuf[iy % 3]
+        above = hbuf[(iy + 1) % 3] if iy + 1 < ny else here
+        below = hbuf[(iy - 1) % 3] if iy > 0 else here
+        for ix in range(nx):
+            v = below[ix] | here[ix] | above[ix]
+            if first:
+                out[iy, ix] = src[iy, ix] + v
+            else:
+                out[iy, ix] += v
+            if write_dst:
+                dst[iy, ix] = v
+
+
+@njit(cache=True)
+def _enlarge_dilate_kernel(obstacles, k, out, hbuf, buf_a, buf_b):  # pragma: no cover - compiled
+    """Obstacle value as the sum of the ``k + 1`` dilations D_0 = obstacles, D_s = dilate(D_{s-1}).
+
+    A cell at Chebyshev distance ``c <= k`` is in D_c .. D_k, i.e. in ``k + 1 - c`` of them.
+    """
+    ny, nx = obstacles.shape
+    if k == 0:
+        for iy in range(ny):
+            for ix in range(nx):
+                out[iy, ix] = obstacles[iy, ix]
+        return
+    src = obstacles
+    dst = buf_a
+    for s in range(k):
+        _dilate_step(src, dst, s + 1 < k, s == 0, hbuf, out)
+        src = dst
+        dst = buf_b if s % 2 == 0 else buf_a
+
+
+#: Up to this many growth steps ``enlarge`` sums separable dilations (O(k) vectorised passes);
+#: beyond it the two-pass chamfer sweep (O(1) passes, branchy) is faster.
+_DILATE_MAX_STEPS = 16
+
+
 def enlarge(obstacles, steps: int = 1, *, keep: Iterable | None = None) -> np.ndarray:
     """Obstacle enlargement (SPEC §2, §3.1): the obstacle value after ``steps`` Moore growth steps.
 
@@ -328,7 +393,14 @@ def enlarge(obstacles, steps: int = 1, *, keep: Iterable | None = None) -> np.nd
     k = check_steps(steps)
     kept = check_keep(keep, obs)
     out = np.empty(obs.shape, dtype=ENLARGE_DTYPE)
-    _enlarge_kernel(obs, ENLARGE_DTYPE(k + 1), out)
+    if k <= _DILATE_MAX_STEPS:
+        o8 = obs.view(np.uint8)
+        hbuf = np.empty((3, obs.shape[1]), np.uint8)
+        buf_a = np.empty_like(o8) if k >= 2 else o8  # intermediate dilations, only for k >= 2
+        buf_b = np.empty_like(o8) if k >= 3 else buf_a
+        _enlarge_dilate_kernel(o8, k, out, hbuf, buf_a, buf_b)
+    else:
+        _enlarge_kernel(obs, ENLARGE_DTYPE(k + 1), out)
     for c in kept:
         out[c.iy, c.ix] = 0
     return out
