@@ -1,0 +1,355 @@
+"""Compiled executor + body + odometry + collision loop (numba).
+
+The same model, step for step and operation for operation, as the readable Python rule
+(:class:`canav.robot.body.DiffDriveBody`, :class:`canav.robot.odometry.Odometry` and the loop in
+:func:`canav.robot.executor._run_python`); ``tests/test_robot_kernel.py`` proves both produce the
+same trajectories. The scalar helpers are deliberately separate copies (not shared code) so that
+test checks one implementation against the other.
+
+The kernel is resumable: it returns early when it needs another block of slip noise (drawn by the
+Python wrapper from the Generator, exactly when the Python body would draw it) or a larger
+trajectory buffer, and continues from its state arrays.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from canav.robot.body import CONTACT_EPS, NOISE_BLOCK, PENETRATION_TOL, PUSH_PASSES
+
+__all__ = ["run_fast", "warm_up"]
+
+DONE, NEED_NOISE, NEED_ROWS, STUCK, TIMEOUT = 0, 1, 2, 3, 4
+_STATUS = {DONE: "done", STUCK: "stuck", TIMEOUT: "timeout"}
+
+
+@njit(cache=True)
+def _arc_step(x, y, th, ds, dth):
+    h = 0.5 * dth
+    if abs(h) > 1e-4:
+        sinc = math.sin(h) / h
+    else:
+        sinc = 1.0 - h * h / 6.0
+    chord = ds * sinc
+    a = th + h
+    return chord * math.cos(a), chord * math.sin(a), th + dth
+
+
+@njit(cache=True)
+def _nearest(x, y, obs, ox, oy, cell, border, reach):
+    best = math.inf
+    bnx = 0.0
+    bny = 0.0
+    ny_, nx_ = obs.shape
+    if nx_ == 0:
+        return best, bnx, bny
+    if border:
+        x0 = ox
+        x1 = ox + nx_ * cell
+        y0 = oy
+        y1 = oy + ny_ * cell
+        d = x - x0
+        if d < best:
+            best, bnx, bny = d, 1.0, 0.0
+        d = x1 - x
+        if d < best:
+            best, bnx, bny = d, -1.0, 0.0
+        d = y - y0
+        if d < best:
+            best, bnx, bny = d, 0.0, 1.0
+        d = y1 - y
+        if d < best:
+            best, bnx, bny = d, 0.0, -1.0
+    cx = int(math.floor((x - ox) / cell))
+    cy = int(math.floor((y - oy) / cell))
+    ix0 = max(cx - reach, 0)
+    ix1 = min(cx + reach, nx_ - 1)
+    iy0 = max(cy - reach, 0)
+    iy1 = min(cy + reach, ny_ - 1)
+    for iy in range(iy0, iy1 + 1):
+        for ix in range(ix0, ix1 + 1):
+            if obs[iy, ix] == 0:
+                continue
+            sx0 = ox + ix * cell
+            sx1 = sx0 + cell
+            sy0 = oy + iy * cell
+            sy1 = sy0 + cell
+            qx = min(max(x, sx0), sx1)
+            qy = min(max(y, sy0), sy1)
+            ddx = x - qx
+            ddy = y - qy
+            if ddx != 0.0 or ddy != 0.0:
+                d = math.sqrt(ddx * ddx + ddy * ddy)
+                if d < best:
+                    best, bnx, bny = d, ddx / d, ddy / d
+            else:
+                d, nxx, nyy = x - sx0, -1.0, 0.0
+                if sx1 - x < d:
+                    d, nxx, nyy = sx1 - x, 1.0, 0.0
+                if y - sy0 < d:
+                    d, nxx, nyy = y - sy0, 0.0, -1.0
+                if sy1 - y < d:
+                    d, nxx, nyy = sy1 - y, 0.0, 1.0
+                if -d < best:
+                    best, bnx, bny = -d, nxx, nyy
+    return best, bnx, bny
+
+
+@njit(cache=True)
+def _resolve(x, y, tx, ty, r, obs, ox, oy, cell, border, reach):
+    px = tx
+    py = ty
+    d, nx, ny = _nearest(px, py, obs, ox, oy, cell, border, reach)
+    for _ in range(PUSH_PASSES):
+        if d >= r - PENETRATION_TOL:
+            break
+        push = r - d
+        px += push * nx
+        py += push * ny
+        d, nx, ny = _nearest(px, py, obs, ox, oy, cell, border, reach)
+    if d < r - PENETRATION_TOL:
+        px = x
+        py = y
+        d, nx, ny = _nearest(px, py, obs, ox, oy, cell, border, reach)
+    return px, py, d, d <= r + CONTACT_EPS
+
+
+# float state fs: 0 x, 1 y, 2 th, 3 odom x, 4 odom y, 5 odom th, 6 enc pos L, 7 enc pos R,
+#                 8 distance, 9 anchor x, 10 anchor y, 11 anchor th
+# int state ist:  0 count L, 1 count R, 2 steps, 3 collisions, 4 contact, 5 contact steps,
+#                 6 stuck steps, 7 noise index, 8 primitive, 9 primitive active, 10 cL0, 11 cR0,
+#                 12 rows written, 13 moves done
+# float params p: 0 dt, 1 max speed, 2 slip, 3 true step L, 4 true step R, 5 true b, 6 radius,
+#                 7 believed step L, 8 believed step R, 9 believed b, 10 cruise, 11 slow,
+#                 12 slowdown steps, 13 origin x, 14 origin y, 15 cell, 16 ratio L, 17 ratio R,
+#                 18 stuck distance, 19 stuck angle
+# int params ip:  0 substeps, 1 reach, 2 max steps, 3 stuck limit, 4 record, 5 border
+@njit(cache=True)
+def _kernel(kinds, values, p, ip, obs, fs, ist, noise, rows):
+    dt = p[0]
+    ms = p[1]
+    slip = p[2]
+    stl = p[3]
+    strr = p[4]
+    bt = p[5]
+    rad = p[6]
+    slb = p[7]
+    srb = p[8]
+    bb = p[9]
+    cruise = p[10]
+    slow = p[11]
+    slowdown = p[12]
+    ox = p[13]
+    oy = p[14]
+    cell = p[15]
+    rl = p[16]
+    rr = p[17]
+    stuck_dist = p[18]
+    stuck_angle = p[19]
+    substeps = ip[0]
+    reach = ip[1]
+    max_steps = ip[2]
+    stuck_limit = ip[3]
+    record = ip[4] != 0
+    border = ip[5] != 0
+    has_obs = obs.shape[1] > 0
+    stm = 0.5 * (slb + srb)
+    n = kinds.shape[0]
+    while True:
+        i = ist[8]
+        if i >= n:
+            return DONE
+        kind = kinds[i]
+        value = values[i]
+        sgn = 1.0 if value >= 0.0 else -1.0
+        target = abs(value)
+        if kind == 0:
+            dirl = sgn
+            dirr = sgn
+            tol = 0.5 * stm
+            unit = stm
+        else:
+            dirl = -sgn
+            dirr = sgn
+            tol = 0.5 * stm / bb
+            unit = 2.0 * stm / bb
+        if ist[9] == 0:
+            ist[10] = ist[0]
+            ist[11] = ist[1]
+            ist[9] = 1
+        dcl = ist[0] - ist[10]
+        dcr = ist[1] - ist[11]
+        if kind == 0:
+            prog = sgn * 0.5 * (dcl * slb + dcr * srb)
+        else:
+            prog = sgn * (dcr * srb - dcl * slb) / bb
+        rem = target - prog
+        if rem <= tol:
+            ist[9] = 0
+            ist[8] = i + 1
+            ist[13] += 1
+            continue
+        if ist[2] >= max_steps:
+            return TIMEOUT
+        if slip != 0.0 and ist[7] >= noise.shape[0]:
+            return NEED_NOISE
+        if record and ist[12] >= rows.shape[0]:
+            return NEED_ROWS
+        level = cruise if rem / unit > slowdown else slow
+        left = dirl * level * rl
+        right = dirr * level * rr
+        # ---- body step
+        left = min(max(left, -ms), ms)
+        right = min(max(right, -ms), ms)
+        if slip != 0.0:
+            k = ist[7]
+            ul = slip * (2.0 * noise[k, 0] - 1.0)
+            ur = slip * (2.0 * noise[k, 1] - 1.0)
+            ist[7] = k + 1
+        else:
+            ul = 0.0
+            ur = 0.0
+        vl = left * stl * (1.0 + ul)
+        vr = right * strr * (1.0 + ur)
+        h = dt / substeps
+        ds = 0.5 * (vl + vr) * h
+        dth = (vr - vl) * h / bt
+        x = fs[0]
+        y = fs[1]
+        th = fs[2]
+        contact = False
+        for _ in range(substeps):
+            dx, dy, th_new = _arc_step(x, y, th, ds, dth)
+            if has_obs:
+                nx, ny, _, c = _resolve(x, y, x + dx, y + dy, rad, obs, ox, oy, cell, border, reach)
+                contact = contact or c
+            else:
+                nx = x + dx
+                ny = y + dy
+            mx = nx - x
+            my = ny - y
+            fs[8] += math.sqrt(mx * mx + my * my)
+            x = nx
+            y = ny
+            th = th_new
+        fs[0] = x
+        fs[1] = y
+        fs[2] = th
+        fs[6] += left * dt
+        fs[7] += right * dt
+        cl = int(math.floor(fs[6]))
+        cr = int(math.floor(fs[7]))
+        dl = cl - ist[0]
+        dr = cr - ist[1]
+        ist[0] = cl
+        ist[1] = cr
+        # ---- odometry
+        sl = dl * slb
+        sr = dr * srb
+        dso = 0.5 * (sl + sr)
+        dtho = (sr - sl) / bb
+        a = fs[5] + 0.5 * dtho
+        fs[3] = fs[3] + dso * math.cos(a)
+        fs[4] = fs[4] + dso * math.sin(a)
+        fs[5] = fs[5] + dtho
+        ist[2] += 1
+        # ---- contact episodes and stuck detection
+        if contact and ist[4] == 0:
+            ist[3] += 1
+        ist[4] = 1 if contact else 0
+        if contact:
+            ist[5] += 1
+            mx = x - fs[9]
+            my = y - fs[10]
+            if math.sqrt(mx * mx + my * my) > stuck_dist or abs(th - fs[11]) > stuck_angle:
+                fs[9] = x
+                fs[10] = y
+                fs[11] = th
+                ist[6] = 0
+            else:
+                ist[6] += 1
+        else:
+            fs[9] = x
+            fs[10] = y
+            fs[11] = th
+            ist[6] = 0
+        if record:
+            r = ist[12]
+            rows[r, 0] = ist[2] * dt
+            rows[r, 1] = x
+            rows[r, 2] = y
+            rows[r, 3] = th
+            rows[r, 4] = fs[3]
+            rows[r, 5] = fs[4]
+            rows[r, 6] = fs[5]
+            rows[r, 7] = 1.0 if contact else 0.0
+            rows[r, 8] = i
+            ist[12] = r + 1
+        if ist[6] >= stuck_limit:
+            return STUCK
+
+
+def run_fast(robot, world, kinds, values, S, limits, record):
+    """Run the kernel on :class:`~canav.robot.executor.ExecState` ``S`` (updated in place).
+
+    Returns ``(rows, status, moves_done)`` like the Python loop.
+    """
+    from canav.robot.executor import STUCK_ANGLE, STUCK_DISTANCE
+
+    m = robot.motion
+    t = robot.true
+    g = robot.believed
+    dm = 0.5 * (g.d_left + g.d_right)
+    p = np.array([m.control_dt, m.max_speed, robot.noise.slip,
+                  math.pi * t.d_left / t.steps_per_rev, math.pi * t.d_right / t.steps_per_rev,
+                  t.wheelbase, t.body_radius,
+                  math.pi * g.d_left / g.steps_per_rev, math.pi * g.d_right / g.steps_per_rev,
+                  g.wheelbase, m.cruise, m.slow, m.slowdown_steps,
+                  world.origin[0], world.origin[1], world.cell_size, dm / g.d_left, dm / g.d_right,
+                  STUCK_DISTANCE, STUCK_ANGLE], dtype=np.float64)
+    ip = np.array([limits.substeps, limits.reach, limits.max_steps, limits.stuck_limit,
+                   1 if record else 0, 1 if world.border else 0], dtype=np.int64)
+    fs = np.array([S.x, S.y, S.theta, S.odom_x, S.odom_y, S.odom_theta, S.enc_pos_left,
+                   S.enc_pos_right, S.distance, S.anchor_x, S.anchor_y, S.anchor_theta], dtype=np.float64)
+    ist = np.array([S.count_left, S.count_right, S.steps, S.collisions, 1 if S.contact else 0,
+                    S.contact_steps, S.stuck_steps, S.noise_index, 0, 0, 0, 0, 0, 0], dtype=np.int64)
+    noise = np.ascontiguousarray(S.noise, dtype=np.float64).reshape(-1, 2)
+    if record:
+        cap = 1024
+        for k, v in zip(kinds, values):
+            cap += int(abs(v) / (0.1 if k == 0 else 1.0) * 2000)   # rough guess; grown if short
+        rows = np.empty((cap, 9), dtype=np.float64)
+        rows[0] = (S.steps * m.control_dt, S.x, S.y, S.theta, S.odom_x, S.odom_y, S.odom_theta,
+                   1.0 if S.contact else 0.0, -1.0)
+        ist[12] = 1
+    else:
+        rows = np.empty((0, 9), dtype=np.float64)
+    obs = world.obstacles
+    while True:
+        status = _kernel(kinds, values, p, ip, obs, fs, ist, noise, rows)
+        if status == NEED_NOISE:
+            noise = S.rng.random((NOISE_BLOCK, 2))
+            ist[7] = 0
+        elif status == NEED_ROWS:
+            rows = np.concatenate([rows, np.empty((rows.shape[0], 9))])
+        else:
+            break
+    (S.x, S.y, S.theta, S.odom_x, S.odom_y, S.odom_theta, S.enc_pos_left, S.enc_pos_right,
+     S.distance, S.anchor_x, S.anchor_y, S.anchor_theta) = (float(v) for v in fs)
+    S.count_left, S.count_right, S.steps, S.collisions = (int(v) for v in ist[:4])
+    S.contact = bool(ist[4])
+    S.contact_steps, S.stuck_steps, S.noise_index = int(ist[5]), int(ist[6]), int(ist[7])
+    S.noise = noise
+    return rows[: ist[12]] if record else rows, _STATUS[status], int(ist[13])
+
+
+def warm_up() -> None:
+    """Compile (or load from cache) the kernel by running a tiny execution."""
+    from canav.robot.executor import Drive, Rotate, execute
+    from canav.robot.geometry import Pose, Robot
+    from canav.robot.world import World
+
+    w = World(np.zeros((3, 3), bool), 0.2)
+    execute(Robot(), w, [Drive(0.001), Rotate(0.01)], Pose(0.3, 0.3, 0.0), rng=0)
