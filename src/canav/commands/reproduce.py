@@ -1,0 +1,127 @@
+"""``canav reproduce``: the paper's four approaches over N seeded runs, beside the paper's figures."""
+from __future__ import annotations
+
+import math
+
+import click
+
+from canav.experiment.reproduce import DEFAULT_RUNS, DEFAULT_SPREAD
+
+JOBS_HELP = "Local worker processes (default: the number of cores)."
+SCHED_HELP = "Run on an existing Dask cluster, e.g. tcp://127.0.0.1:8786 (5 s connect timeout)."
+
+
+def _cm(v) -> str:
+    return "   n/a" if v is None or not math.isfinite(v) else f"{100 * v:6.2f}"
+
+
+def _f(v, fmt="{:6.2f}") -> str:
+    return "   n/a" if v is None or (isinstance(v, float) and not math.isfinite(v)) else fmt.format(v)
+
+
+def _paper(v, fmt) -> str:
+    if v is None:
+        return "—"
+    if isinstance(v, str):
+        return v
+    if isinstance(v, bool):
+        return "reached" if v else "not reached"
+    return fmt.format(v)
+
+
+def format_report(res) -> str:
+    """The text report of a :class:`~canav.experiment.reproduce.ReproduceResult`."""
+    from canav.experiment import stats
+
+    lines = []
+    c = res.config
+    rep = res.execution
+    runs = max((s["runs"] for s in res.summary.values()), default=0)
+    lines.append(f"canav reproduce: {c.scenario}, robot {c.robot} (spread σ = {c.robot_spread:g}), "
+                 f"noise {'preset' if c.noise is None else f'{c.noise:g}'}, seed {c.seed}, "
+                 f"{runs} runs per approach")
+    lines.append(f"  computed {rep.run} run indices, reused {rep.skipped}, {rep.wall_s:.1f} s "
+                 f"wall on {rep.where} ({rep.workers} workers)")
+    lines.append("")
+    hdr = (f"{'approach':<18} {'success':>7} {'err mean':>8} {'median':>7} {'95% CI (cm)':>15} "
+           f"{'coll.rate':>9} {'coll':>5} {'invas':>5} {'safe s':>6} {'dist m':>6} {'time s':>6}")
+    lines.append(hdr)
+    lines.append("-" * len(hdr))
+    for a, s in res.summary.items():
+        lo, hi = s["final_error_ci95_m"]
+        lines.append(
+            f"{a:<18} {100 * s['success_rate']:6.1f}% {_cm(s['final_error_mean_m']):>8} "
+            f"{_cm(s['final_error_median_m']):>7} {'[' + _cm(lo).strip() + ', ' + _cm(hi).strip() + ']':>15} "
+            f"{100 * s['collision_rate']:8.1f}% {_f(s.get('collisions_mean'), '{:5.2f}'):>5} "
+            f"{_f(s.get('invasions_mean'), '{:5.2f}'):>5} {_f(s.get('time_in_safety_mean_s'), '{:6.1f}'):>6} "
+            f"{_f(s.get('distance_mean_m')):>6} {_f(s.get('time_mean_s'), '{:6.1f}'):>6}")
+        p = stats.paper_row(a)
+        if p:
+            lines.append(
+                f"{'  paper (1 run)':<18} {_paper(p['reached'], '{}'):>7} "
+                f"{_paper(None if p['final_error_m'] is None else 100 * p['final_error_m'], '{:.2f}'):>8} "
+                f"{'':>7} {'':>15} {'':>9} {_paper(p['collisions'], '{}'):>5} "
+                f"{_paper(p['invasions'], '{}'):>5} {'':>6} {_paper(p['distance_m'], '{:.2f}'):>6} "
+                f"{_paper(p['time_s'], '{:.0f}'):>6}")
+    lines.append("")
+    lines.append("final error: mean, median and Student-t 95 % CI of the mean, in cm; collision rate ="
+                 " runs with >= 1 collision.")
+    if res.comparisons:
+        lines.append("")
+        lines.append("tests (two-sided; pairs = same run index, i.e. same robot and slip seed):")
+        for cmp in res.comparisons:
+            w, u = cmp["final_error_wilcoxon"], cmp.get("final_error_mannwhitney", {})
+            lines.append(
+                f"  {cmp['a']} vs {cmp['b']} ({cmp['pairs']} pairs): final error Wilcoxon "
+                f"signed-rank p = {stats.fmt_p(w['p'])} (median diff {_cm(w['median_difference_m']).strip()} cm), "
+                f"Mann-Whitney U p = {stats.fmt_p(u.get('p', math.nan))}")
+            lines.append(
+                f"      success: Fisher exact p = {stats.fmt_p(cmp['success_fisher']['p'])}, "
+                f"exact McNemar p = {stats.fmt_p(cmp['success_mcnemar']['p'])};  collision rate: "
+                f"Fisher exact p = {stats.fmt_p(cmp['collision_fisher']['p'])}, "
+                f"exact McNemar p = {stats.fmt_p(cmp['collision_mcnemar']['p'])}")
+    if res.files:
+        lines.append("")
+        lines.append("files: " + ", ".join(res.files.values()))
+    return "\n".join(lines)
+
+
+@click.command("reproduce")
+@click.option("--runs", type=int, default=DEFAULT_RUNS, show_default=True,
+              help="Seeded runs (each one runs all four approaches on the same robot draw).")
+@click.option("--seed", type=int, default=0, show_default=True, help="Base seed of the study.")
+@click.option("--scenario", default="paper-9x18", show_default=True, help="Scenario name or file.")
+@click.option("--robot", default="epuck-webots", show_default=True, help="Robot preset or TOML file.")
+@click.option("--robot-spread", type=float, default=DEFAULT_SPREAD, show_default=True,
+              help="Relative σ of each run's true wheel diameters and wheelbase around the preset.")
+@click.option("--noise", type=float, default=None, help="Random wheel slip (default: the preset's, 0.1).")
+@click.option("--jobs", "workers", type=int, default=None, help=JOBS_HELP)
+@click.option("--scheduler", default=None, metavar="ADDRESS", help=SCHED_HELP)
+@click.option("--out", default="reproduce-out", show_default=True, type=click.Path(file_okay=False),
+              help="Output folder: runs.csv/.parquet, summary.json, figures, run store.")
+@click.option("--resume", is_flag=True, help="Skip the runs already in --out (same settings).")
+@click.option("--figures/--no-figures", default=True, show_default=True,
+              help="Write the trajectory and distribution figures and the GIF.")
+@click.option("--json", "as_json", is_flag=True, help="Print the summary per approach as JSON.")
+@click.option("--quiet", "-q", is_flag=True, help="No progress bar.")
+def command(runs, seed, scenario, robot, robot_spread, noise, workers, scheduler, out, resume,
+            figures, as_json, quiet):
+    """Reproduce the paper's experiment: Behring, Behring + UMBMark, Oliveira, Oliveira + UMBMark.
+
+    Every run draws its own robot around the preset, calibrates it with UMBMark (for the
+    calibrated approaches) and navigates the scenario with all four approaches; the summary
+    (success, final error with a 95 % CI, collisions, invasions, distance, time) is printed beside
+    the paper's single-run figures, with significance tests of the comparisons that matter.
+    """
+    from canav.commands.common import echo_json
+    from canav.experiment.reproduce import ReproduceConfig, _json_safe, reproduce
+
+    cfg = ReproduceConfig(scenario=scenario, seed=seed, robot=robot, robot_spread=robot_spread,
+                          noise=noise)
+    res = reproduce(cfg, runs=runs, out=out, workers=workers, scheduler=scheduler, resume=resume,
+                    figures=figures, progress=not (quiet or as_json))
+    if as_json:
+        echo_json(_json_safe(res.summary))
+    else:
+        click.echo(format_report(res))
+    return 0

@@ -1,0 +1,60 @@
+"""``canav sweep CONFIG.toml``: a grid of settings × seeded runs, a tidy table and a summary per point."""
+from __future__ import annotations
+
+import math
+
+import click
+
+from canav.commands.reproduce import JOBS_HELP, SCHED_HELP
+
+
+def format_points(res) -> str:
+    """One line per grid point: its settings, success, final error, collisions."""
+    axes = list(res.config.axes)
+    lines = [f"canav sweep {res.config.source}: {len(res.points)} grid points x {res.config.runs} runs, "
+             f"seed {res.config.seed}; computed {res.execution.run}, reused {res.execution.skipped}, "
+             f"{res.execution.wall_s:.1f} s on {res.execution.where}"]
+    head = " ".join(f"{a:>12}" for a in axes)
+    lines.append(f"{'point':>5} {head} {'success':>8} {'err mean cm':>11} {'95% CI cm':>17} "
+                 f"{'coll.rate':>9} {'coll':>5} {'time s':>6}")
+    for p in res.points:
+        vals = " ".join(f"{str(p[a]):>12}" for a in axes)
+        lo, hi = p.get("final_error_ci95_m", [math.nan, math.nan])
+        ci = f"[{100 * lo:.2f}, {100 * hi:.2f}]" if math.isfinite(lo) else "n/a"
+        lines.append(f"{p['point']:>5} {vals} {100 * p['success_rate']:7.1f}% "
+                     f"{100 * p['final_error_mean_m']:11.2f} {ci:>17} {100 * p['collision_rate']:8.1f}% "
+                     f"{p.get('collisions_mean', math.nan):5.2f} {p.get('time_mean_s', math.nan):6.1f}")
+    if res.files:
+        lines.append("files: " + ", ".join(res.files.values()))
+    return "\n".join(lines)
+
+
+@click.command("sweep")
+@click.argument("config", type=click.Path(dir_okay=False))
+@click.option("--runs", type=int, default=None, help="Runs per grid point (default: the file's).")
+@click.option("--seed", type=int, default=None, help="Base seed (default: the file's).")
+@click.option("--jobs", "workers", type=int, default=None, help=JOBS_HELP)
+@click.option("--scheduler", default=None, metavar="ADDRESS", help=SCHED_HELP)
+@click.option("--out", default="sweep-out", show_default=True, type=click.Path(file_okay=False),
+              help="Output folder: runs.csv/.parquet, points.csv, summary.json, run store.")
+@click.option("--resume", is_flag=True, help="Skip the runs already in --out (same grid).")
+@click.option("--json", "as_json", is_flag=True, help="Print the per-point summary as JSON.")
+@click.option("--quiet", "-q", is_flag=True, help="No progress bar.")
+def command(config, runs, seed, workers, scheduler, out, resume, as_json, quiet):
+    """Run a parameter sweep: every combination of the [grid] values of CONFIG x seeded runs.
+
+    Grid keys: scenario, model, calibration, robot, robot_spread, noise, cell_size, enlarge,
+    replan_every, neighbourhood, proximity, umbmark_side, umbmark_runs (see examples/sweep.toml).
+    """
+    from canav.commands.common import echo_json
+    from canav.experiment.reproduce import _json_safe
+    from canav.experiment.sweep import load_sweep, sweep
+
+    cfg = load_sweep(config)
+    res = sweep(cfg, runs=runs, seed=seed, out=out, workers=workers, scheduler=scheduler,
+                resume=resume, progress=not (quiet or as_json))
+    if as_json:
+        echo_json(_json_safe({"points": res.points}))
+    else:
+        click.echo(format_points(res))
+    return 0

@@ -1,0 +1,228 @@
+"""Parameter sweeps: a grid over scenario, planner, robot, noise and calibration settings × seeds.
+
+A sweep file (TOML)::
+
+    name = "cell-size-and-replanning"
+    runs = 20                 # seeded runs per grid point (run indices 0 .. runs-1)
+    seed = 0                  # base seed: run i of every point uses the seeds of (seed, i)
+
+    [grid]                    # each key a value or a list of values; the grid is their product
+    model = ["behring", "oliveira"]
+    calibration = [false, true]        # UMBMark before navigating
+    cell_size = [0.07, 0.14]
+    replan_every = [1, 5]
+    noise = [0.0, 0.1]
+
+Grid keys (:data:`GRID_KEYS`): ``scenario``, ``model``, ``calibration``, ``robot``,
+``robot_spread``, ``noise``, ``cell_size``, ``enlarge``, ``replan_every``, ``neighbourhood``,
+``proximity``, ``umbmark_side``, ``umbmark_runs``. Unknown keys, an empty list or an empty grid
+are :class:`~canav.errors.InputError` naming the file and key.
+
+Run ``i`` of every grid point uses the same robot draw, calibration seed and slip seed (common
+random numbers), so the points differ only in their settings. Each (point, run) is one job of
+:mod:`canav.experiment.montecarlo`, so sweeps run in parallel, on Dask, and resume.
+"""
+from __future__ import annotations
+
+import itertools
+import json
+import math
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from canav.errors import InputError
+from canav.experiment import montecarlo as mc
+from canav.experiment import stats
+from canav.experiment.reproduce import (DEFAULT_SPREAD, _json_safe, job_params, navigation_job,
+                                        write_table)
+
+TOP_KEYS = ("name", "description", "runs", "seed", "grid")
+
+#: grid key -> (default, validator description)
+GRID_DEFAULTS: dict[str, Any] = {
+    "scenario": "paper-9x18",
+    "model": "oliveira",
+    "calibration": False,
+    "robot": "epuck-webots",
+    "robot_spread": DEFAULT_SPREAD,
+    "noise": None,
+    "cell_size": None,
+    "enlarge": None,
+    "replan_every": None,
+    "neighbourhood": None,
+    "proximity": None,
+    "umbmark_side": 0.5,
+    "umbmark_runs": 5,
+}
+GRID_KEYS = tuple(GRID_DEFAULTS)
+
+
+def _check_value(key: str, v: Any, where: str) -> Any:
+    bad = InputError(f"{where}: [grid].{key}: invalid value {v!r}")
+    if key in ("scenario", "robot", "neighbourhood", "proximity"):
+        if not isinstance(v, str) or not v:
+            raise bad
+    elif key == "model":
+        if v not in ("behring", "oliveira"):
+            raise InputError(f"{where}: [grid].model: expected 'behring' or 'oliveira', got {v!r}")
+    elif key == "calibration":
+        if isinstance(v, str) and v.lower() in ("umbmark", "none", "off", "on"):
+            v = v.lower() in ("umbmark", "on")
+        if not isinstance(v, bool):
+            raise InputError(f"{where}: [grid].calibration: expected true/false, got {v!r}")
+    elif key in ("enlarge", "replan_every", "umbmark_runs"):
+        if isinstance(v, bool) or not isinstance(v, int) or v < (0 if key == "enlarge" else 1):
+            raise bad
+    else:  # floats
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v < 0:
+            raise bad
+        if key in ("cell_size", "umbmark_side") and v <= 0:
+            raise bad
+        v = float(v)
+    return v
+
+
+@dataclass(frozen=True)
+class SweepConfig:
+    """A parsed sweep file: ``axes`` (key -> list of values) in file order, runs, seed."""
+
+    axes: dict[str, list]
+    runs: int = 10
+    seed: int = 0
+    name: str = "sweep"
+    description: str = ""
+    source: str = "<memory>"
+
+    def points(self) -> list[dict[str, Any]]:
+        """Every grid point: all :data:`GRID_KEYS` with defaults, in product order."""
+        keys = list(self.axes)
+        out = []
+        for combo in itertools.product(*(self.axes[k] for k in keys)):
+            p = dict(GRID_DEFAULTS)
+            p.update(zip(keys, combo))
+            out.append(p)
+        return out
+
+    def jobs(self, runs: int | None = None) -> list[mc.Job]:
+        n = self.runs if runs is None else runs
+        jobs = []
+        for pid, p in enumerate(self.points()):
+            approach = p["model"] + ("+umbmark" if p["calibration"] else "")
+            ov = {k: p[k] for k in ("cell_size", "enlarge", "replan_every", "neighbourhood",
+                                    "proximity") if p[k] is not None}
+            tags = {"point": pid, **{k: p[k] for k in self.axes}}
+            for i in range(n):
+                jobs.append(mc.Job(f"p{pid:05d}-r{i:06d}", job_params(
+                    index=i, seed=self.seed, scenario=p["scenario"], robot=p["robot"],
+                    robot_spread=p["robot_spread"], noise=p["noise"], approaches=[approach],
+                    umbmark_side=p["umbmark_side"], umbmark_runs=p["umbmark_runs"],
+                    overrides=ov, tags=tags)))
+        return jobs
+
+    def meta(self) -> dict[str, Any]:
+        return {"kind": "sweep", "axes": self.axes, "seed": self.seed}
+
+
+def parse_sweep(text: str, *, source: str = "<memory>") -> SweepConfig:
+    """Parse a sweep TOML document (see the module docstring)."""
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise InputError(f"{source}: not valid TOML ({exc})") from None
+    unknown = [k for k in data if k not in TOP_KEYS]
+    if unknown:
+        raise InputError(f"{source}: unknown key '{unknown[0]}' (allowed: {', '.join(TOP_KEYS)})")
+    grid = data.get("grid")
+    if grid is None or (isinstance(grid, dict) and not grid):
+        raise InputError(f"{source}: [grid]: empty grid (give at least one key, e.g. model = "
+                         f"[\"behring\", \"oliveira\"])")
+    if not isinstance(grid, dict):
+        raise InputError(f"{source}: grid: must be a table [grid], got {type(grid).__name__}")
+    axes: dict[str, list] = {}
+    for key, values in grid.items():
+        if key not in GRID_DEFAULTS:
+            raise InputError(f"{source}: unknown key '[grid].{key}' (allowed: {', '.join(GRID_KEYS)})")
+        vals = values if isinstance(values, list) else [values]
+        if not vals:
+            raise InputError(f"{source}: [grid].{key}: empty list (the grid would be empty)")
+        axes[key] = [_check_value(key, v, source) for v in vals]
+    runs = data.get("runs", 10)
+    if isinstance(runs, bool) or not isinstance(runs, int) or runs < 1:
+        raise InputError(f"{source}: runs: expected a positive integer, got {runs!r}")
+    seed = data.get("seed", 0)
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise InputError(f"{source}: seed: expected a non-negative integer, got {seed!r}")
+    return SweepConfig(axes=axes, runs=runs, seed=seed, name=str(data.get("name", "sweep")),
+                       description=str(data.get("description", "")), source=source)
+
+
+def load_sweep(path: str | Path) -> SweepConfig:
+    """Read a sweep file (:class:`InputError` if missing or malformed)."""
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise InputError(f"{p}: no such sweep file") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InputError(f"{p}: cannot read sweep file ({exc})") from None
+    return parse_sweep(text, source=str(p))
+
+
+@dataclass
+class SweepResult:
+    """The tidy run table (one row per point and run), a summary per point, files written."""
+
+    table: Any
+    points: list[dict[str, Any]]
+    files: dict[str, str] = field(default_factory=dict)
+    execution: mc.ExecutionReport = field(default_factory=mc.ExecutionReport)
+    config: SweepConfig | None = None
+
+
+def sweep(config: SweepConfig, *, runs: int | None = None, seed: int | None = None,
+          out: str | Path | None = None, workers: int | None = None, scheduler: str | None = None,
+          resume: bool = False, progress: bool = False) -> SweepResult:
+    """Run every grid point × run; write ``runs.csv/.parquet``, ``points.csv``, ``summary.json``."""
+    import pandas as pd
+    from dataclasses import replace
+
+    if seed is not None:
+        config = replace(config, seed=mc.check_seed(seed))
+    if runs is not None:
+        if isinstance(runs, bool) or runs < 1:
+            raise InputError(f"--runs: expected a positive integer, got {runs!r}")
+        config = replace(config, runs=int(runs))
+    outdir = mc.prepare_out_dir(out) if out is not None else None
+    store = mc.RunStore(outdir / "store", config.meta(), resume=resume) if outdir else None
+    jobs = config.jobs()
+    rep = mc.ExecutionReport()
+    with mc.progress_bar(len(jobs), description=config.name, enabled=progress) as advance:
+        results = mc.execute(navigation_job, jobs, workers=workers, scheduler=scheduler,
+                             store=store, progress=advance, report=rep)
+    df = pd.DataFrame(mc.flatten(results))
+    summ = stats.summarize(df, by="point")
+    points = []
+    for pid, p in enumerate(config.points()):
+        s = summ.get(str(pid))
+        if s is None:
+            s = summ.get(pid, {})
+        points.append({"point": pid, **{k: p[k] for k in config.axes}, **s})
+    res = SweepResult(df, points, execution=rep, config=config)
+    if outdir is None:
+        return res
+    res.files.update(write_table(df, outdir))
+    flat = pd.DataFrame([{k: (json.dumps(v) if isinstance(v, list) else v) for k, v in p.items()}
+                         for p in points])
+    path = outdir / "points.csv"
+    mc.atomic_write_text(path, flat.to_csv(index=False))
+    res.files["points"] = str(path)
+    path = outdir / "summary.json"
+    doc = {"name": config.name, "source": config.source, "config": config.meta(),
+           "runs": config.runs, "points": points,
+           "execution": {"jobs": rep.total, "skipped": rep.skipped, "computed": rep.run,
+                         "wall_s": rep.wall_s, "workers": rep.workers, "where": rep.where}}
+    mc.atomic_write_text(path, json.dumps(_json_safe(doc), indent=1) + "\n")
+    res.files["summary"] = str(path)
+    return res

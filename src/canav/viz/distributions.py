@@ -1,0 +1,131 @@
+"""Figures of a Monte Carlo study: representative trajectories and the distributions per approach.
+
+:func:`trajectories_figure` draws, paper style (obstacles black, safety area grey, goal red), the
+planned path and the true and odometric trajectories of one run per approach — the run with the
+median final error. :func:`distributions_figure` shows the final-error distribution (box + strip)
+and the collision counts of every approach. matplotlib object API only (headless, Agg).
+"""
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+from matplotlib.figure import Figure
+
+from canav.experiment.stats import APPROACHES
+
+COLOURS = {"behring": "tab:red", "behring+umbmark": "tab:orange", "oliveira": "tab:blue",
+           "oliveira+umbmark": "tab:green"}
+
+
+def traj_array(result, name: str) -> np.ndarray:
+    """Column ``name`` of a run's trajectory (``t, x, y, theta, ox, oy, otheta, contact``)."""
+    tr = getattr(result, "trajectory", result)
+    if isinstance(tr, Mapping):
+        return np.asarray(tr[name])
+    return np.asarray(getattr(tr, name))
+
+
+def _grid_and_plan(result):
+    grid = getattr(result, "grid", None)
+    plan = getattr(result, "plan", None)
+    if grid is None and plan is not None:
+        grid = getattr(plan, "grid", None)
+    return grid, plan
+
+
+def _enlarged(plan):
+    fields = getattr(plan, "fields", None) if plan is not None else None
+    if isinstance(fields, Mapping) and "enlarged" in fields:
+        return fields["enlarged"]
+    return None
+
+
+def _plan_cells(plan):
+    if plan is None:
+        return None
+    cells = getattr(plan, "cells", None)
+    return list(cells) if cells is not None else None
+
+
+def draw_run(ax, result, *, title: str | None = None, legend: bool = True) -> None:
+    """One run on ``ax``: grid, planned path (red), true trajectory (black) and odometry (dashed)."""
+    from canav.viz.grid_figure import draw_grid, draw_path
+
+    grid, plan = _grid_and_plan(result)
+    if grid is not None:
+        start = getattr(plan, "start", None)
+        goal = getattr(plan, "goal", None)
+        draw_grid(ax, grid, enlarged=_enlarged(plan), start=start, goal=goal)
+        cells = _plan_cells(plan)
+        if cells:
+            draw_path(ax, grid, cells, linewidth=1.5, alpha=0.8)
+    x, y = traj_array(result, "x"), traj_array(result, "y")
+    ox, oy = traj_array(result, "ox"), traj_array(result, "oy")
+    ax.plot(x, y, color="black", linewidth=1.4, label="true", zorder=6)
+    ax.plot(ox, oy, color="tab:blue", linewidth=1.0, linestyle="--", label="odometry", zorder=6)
+    contact = traj_array(result, "contact").astype(bool)
+    if contact.any():
+        ax.plot(x[contact], y[contact], "x", color="magenta", markersize=3, label="contact", zorder=7)
+    ax.plot([x[-1]], [y[-1]], "o", color="black", markersize=4, zorder=7)
+    if title:
+        ax.set_title(title, fontsize=9)
+    if legend:
+        ax.legend(loc="lower left", fontsize=7, framealpha=0.8)
+
+
+def trajectories_figure(reps: Mapping[str, tuple[int, Any]]) -> Figure:
+    """A 2 × 2 figure (one panel per approach) of ``{approach: (run index, RunResult)}``."""
+    names = [a for a in APPROACHES if a in reps] + [a for a in reps if a not in APPROACHES]
+    n = max(1, len(names))
+    cols = 2 if n > 1 else 1
+    rows = (n + cols - 1) // cols
+    fig = Figure(figsize=(6.2 * cols, 3.6 * rows), dpi=100)
+    for k, a in enumerate(names):
+        ax = fig.add_subplot(rows, cols, k + 1)
+        idx, result = reps[a]
+        m = getattr(result, "metrics", {}) or {}
+        err = m.get("final_error_m", float("nan"))
+        coll = m.get("collisions", "?")
+        ok = "reached" if m.get("reached") else "not reached"
+        draw_run(ax, result, legend=(k == 0),
+                 title=f"{a} (run {idx}, median error): {100 * err:.2f} cm, "
+                       f"{coll} collisions, {ok}")
+    fig.tight_layout()
+    return fig
+
+
+def distributions_figure(df, *, approaches=None) -> Figure:
+    """Final error (box + jittered points, cm) and collisions per run (histogram) per approach."""
+    present = list(dict.fromkeys(df["approach"]))
+    names = [a for a in (approaches or APPROACHES) if a in present] + \
+        [a for a in present if a not in (approaches or APPROACHES)]
+    fig = Figure(figsize=(11, 4.2), dpi=100)
+    ax1 = fig.add_subplot(1, 2, 1)
+    ax2 = fig.add_subplot(1, 2, 2)
+    data = [100 * df.loc[df["approach"] == a, "final_error_m"].to_numpy(float) for a in names]
+    ax1.boxplot(data, showfliers=False, widths=0.5)
+    ax1.set_xticks(range(1, len(names) + 1), labels=names)
+    jitter = np.random.default_rng(0)  # fixed: the figure is reproducible
+    for k, (a, d) in enumerate(zip(names, data)):
+        ax1.plot(k + 1 + jitter.uniform(-0.18, 0.18, d.size), d, ".", alpha=0.35,
+                 color=COLOURS.get(a, "grey"), markersize=3)
+    ax1.set_ylabel("final error (cm)")
+    ax1.set_yscale("symlog", linthresh=1.0)
+    ax1.set_title("final position error per run")
+    ax1.tick_params(axis="x", labelsize=8)
+    cmax = int(max([df["collisions"].max(), 0])) if len(df) else 0
+    bins = np.arange(0, cmax + 2) - 0.5
+    width = 0.8 / max(1, len(names))
+    for k, a in enumerate(names):
+        c = df.loc[df["approach"] == a, "collisions"].to_numpy(float)
+        h, _ = np.histogram(c, bins=bins)
+        ax2.bar(np.arange(cmax + 1) + (k - (len(names) - 1) / 2) * width, h / max(1, c.size),
+                width=width, color=COLOURS.get(a, "grey"), label=a)
+    ax2.set_xlabel("collisions in the run")
+    ax2.set_ylabel("fraction of runs")
+    ax2.set_title("collisions per run")
+    ax2.legend(fontsize=8)
+    fig.tight_layout()
+    return fig
