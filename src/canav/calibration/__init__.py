@@ -12,6 +12,8 @@ from canav.calibration.umbmark import (
     UMBMarkCorrection,
     UMBMarkResult,
     corrected_geometry,
+    pooled_covariance,
+    predicted_e_max,
     square_end_error,
     square_primitives,
     square_test,
@@ -21,6 +23,6 @@ from canav.calibration.umbmark import (
 
 __all__ = [
     "umbmark_correction", "umbmark", "scale_test", "apply_scale", "square_test", "square_end_error",
-    "square_primitives", "corrected_geometry",
+    "square_primitives", "corrected_geometry", "predicted_e_max", "pooled_covariance",
     "UMBMarkCorrection", "UMBMarkResult", "SquareTest", "RunError", "ScaleResult",
 ]

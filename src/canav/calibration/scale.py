@@ -91,7 +91,8 @@ def scale_test(robot, distance: float = 1.0, runs: int = 5, seed=0,
     -------
     ScaleResult
     """
-    from canav.robot import Drive, Pose, execute
+    from canav.robot import Drive, execute
+    from canav.robot import Pose
 
     d = check_positive(distance, "distance")
     runs = _check_runs(runs)

@@ -42,6 +42,9 @@ __all__ = [
     "square_end_error",
     "corrected_geometry",
     "umbmark",
+    "predicted_e_max",
+    "pooled_covariance",
+    "MODEL_DIRECTIONS",
 ]
 
 
@@ -382,7 +385,7 @@ def _check_runs(runs, name: str = "runs") -> int:
 def _empty_world():
     from canav.robot import World
 
-    return World(None, cell_size=1.0, border=False)
+    return World.empty()
 
 
 def square_test(robot, side: float = 0.5, runs: int = 5, seed=0,
@@ -410,7 +413,8 @@ def square_test(robot, side: float = 0.5, runs: int = 5, seed=0,
     -------
     SquareTest
     """
-    from canav.robot import Pose, execute
+    from canav.robot import execute
+    from canav.robot import Pose
 
     L = check_positive(side, "side")
     runs = _check_runs(runs)
@@ -662,3 +666,70 @@ def _significant(test: SquareTest) -> bool:
     if not math.isfinite(se):
         return test.e_max_syst > 0.0
     return test.e_max_syst > 3.0 * se
+
+
+#: unit vectors of the model directions of the centres of gravity: cw ∝ (1, 1), ccw ∝ (1, −1)
+MODEL_DIRECTIONS = {"cw": (math.sqrt(0.5), math.sqrt(0.5)), "ccw": (math.sqrt(0.5), -math.sqrt(0.5))}
+
+
+def predicted_e_max(cov_cw, cov_ccw, runs: int, *, systematic_cw=(0.0, 0.0), systematic_ccw=(0.0, 0.0),
+                    corrected: bool = False, samples: int = 200_000, rng=0) -> float:
+    """Expected ``E_max,syst`` of a test whose runs scatter randomly about systematic c.g.s.
+
+    Parameters
+    ----------
+    cov_cw, cov_ccw : (2, 2) array_like
+        Covariance of one run's end error (m²) in each direction (random slip, tape).
+    runs : int
+        Runs per direction; the centre of gravity's covariance is ``Σ / runs``.
+    systematic_cw, systematic_ccw : (float, float)
+        The systematic part of the centres of gravity (metres): the noise-free c.g.s before a
+        correction, or the residual left by the linearised formulas after one.
+    corrected : bool
+        The test follows a correction estimated from an *independent* test with the same scatter.
+        The formulas project each c.g. onto its model direction (cw ∝ (1, 1), ccw ∝ (1, −1)) —
+        averaging the x and y forms is that least-squares projection ``P`` — so the correction
+        also removes ``P·n`` of the first test's noise ``n`` and the after-test's c.g. is
+        ``n' − P·n`` with covariance ``(Σ + PΣP) / runs``.
+    samples : int
+        Monte Carlo samples (the expectation of a maximum of two norms has no closed form).
+    rng : Generator, int or None
+        Source of the samples (seeded: the prediction is reproducible).
+
+    Returns
+    -------
+    float
+        ``E[max(|s_cw + c_cw|, |s_ccw + c_ccw|)]``, metres.
+
+    Examples
+    --------
+    Isotropic scatter σ = 10 mm per axis, 5 runs, no systematic error left: the expected residual
+    is about 2 σ/√5 ≈ 9 mm, i.e. UMBMark cannot certify a systematic error below that.
+
+    >>> s2 = 0.010 ** 2 * np.eye(2)
+    >>> round(predicted_e_max(s2, s2, 5, corrected=True) * 1000, 1)
+    8.9
+    """
+    runs = _check_runs(runs)
+    gen = rng if isinstance(rng, np.random.Generator) else np.random.default_rng(rng)
+    norms = []
+    for d, cov, sys_ in (("cw", cov_cw, systematic_cw), ("ccw", cov_ccw, systematic_ccw)):
+        c = np.asarray(cov, dtype=float).reshape(2, 2)
+        if corrected:
+            u = np.array(MODEL_DIRECTIONS[d])
+            p = np.outer(u, u)
+            c = c + p @ c @ p
+        c = c / runs
+        pts = gen.multivariate_normal(np.asarray(sys_, dtype=float), c, size=int(samples), method="eigh")
+        norms.append(np.hypot(pts[:, 0], pts[:, 1]))
+    return float(np.maximum(norms[0], norms[1]).mean())
+
+
+def pooled_covariance(tests, direction: str) -> np.ndarray:
+    """Per-run end-error covariance (2 × 2, m²) pooled over ``tests`` about each test's own c.g."""
+    dev = [t.errors(direction) - np.asarray(getattr(t, f"cg_{direction}")) for t in tests]
+    dev = np.vstack(dev)
+    dof = sum(len(t.cw if direction == "cw" else t.ccw) - 1 for t in tests)
+    if dof <= 0:
+        raise InputError("pooled_covariance: need at least two runs per test")
+    return dev.T @ dev / dof
