@@ -272,6 +272,25 @@ def test_obstacle_proximity_worked_example(fn):
     assert none.dtype == np.int32 and (none == 7).all() and ca.no_obstacle_sentinel((3, 4)) == 7
 
 
+def test_read_only_inputs():
+    # GridMap.obstacles is read-only: every automaton must accept such arrays, without copies
+    obs = np.zeros((6, 7), bool)
+    obs[2, 3] = obs[5, 0] = True
+    obs.flags.writeable = False
+    free = ~obs
+    free.flags.writeable = False
+    for k in (0, 1, 2, 3, 4, 20):
+        np.testing.assert_array_equal(ca.enlarge(obs, k, keep=[(0, 0)]), ca.enlarge_reference(obs, k, keep=[(0, 0)]))
+    for nb in NEIGHBOURHOODS:
+        np.testing.assert_array_equal(ca.goal_distance(free, (0, 0), neighbourhood=nb),
+                                      ca.goal_distance_reference(free, (0, 0), neighbourhood=nb))
+        np.testing.assert_array_equal(ca.distance_to_free(obs, free, neighbourhood=nb),
+                                      ca.distance_to_free_reference(obs, free, neighbourhood=nb))
+    for metric in ("chebyshev", "manhattan"):
+        np.testing.assert_array_equal(ca.obstacle_proximity(obs, metric=metric),
+                                      ca.obstacle_proximity_reference(obs, metric=metric))
+
+
 def test_accepts_integer_arrays_and_lists():
     free = PASSABLE_3x5.astype(np.uint8).tolist()
     np.testing.assert_array_equal(ca.goal_distance(free, (0, 0)), ca.goal_distance(PASSABLE_3x5, (0, 0)))

@@ -343,12 +343,14 @@ def _enlarge_dilate_kernel(obstacles, k, out, hbuf, buf_a, buf_b):  # pragma: no
             for ix in range(nx):
                 out[iy, ix] = obstacles[iy, ix]
         return
-    src = obstacles
-    dst = buf_a
-    for s in range(k):
-        _dilate_step(src, dst, s + 1 < k, s == 0, hbuf, out)
-        src = dst
-        dst = buf_b if s % 2 == 0 else buf_a
+    # the first step reads the (possibly read-only) obstacles; the next ones ping-pong between
+    # the two writable buffers (kept apart so numba never unifies a read-only and a writable type)
+    _dilate_step(obstacles, buf_a, k > 1, True, hbuf, out)
+    src = buf_a
+    dst = buf_b
+    for s in range(1, k):
+        _dilate_step(src, dst, s + 1 < k, False, hbuf, out)
+        src, dst = dst, src
 
 
 #: Up to this many growth steps ``enlarge`` sums separable dilations (O(k) vectorised passes);
@@ -394,10 +396,11 @@ def enlarge(obstacles, steps: int = 1, *, keep: Iterable | None = None) -> np.nd
     kept = check_keep(keep, obs)
     out = np.empty(obs.shape, dtype=ENLARGE_DTYPE)
     if k <= _DILATE_MAX_STEPS:
-        o8 = obs.view(np.uint8)
+        o8 = obs.view(np.uint8)  # may be read-only (GridMap.obstacles): the kernel only reads it
         hbuf = np.empty((3, obs.shape[1]), np.uint8)
-        buf_a = np.empty_like(o8) if k >= 2 else o8  # intermediate dilations, only for k >= 2
-        buf_b = np.empty_like(o8) if k >= 3 else buf_a
+        # intermediate dilations, needed only for k >= 2 (resp. 3); else 1x1 placeholders
+        buf_a = np.empty(obs.shape if k >= 2 else (1, 1), np.uint8)
+        buf_b = np.empty(obs.shape if k >= 3 else (1, 1), np.uint8)
         _enlarge_dilate_kernel(o8, k, out, hbuf, buf_a, buf_b)
     else:
         _enlarge_kernel(obs, ENLARGE_DTYPE(k + 1), out)
