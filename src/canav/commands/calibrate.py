@@ -20,13 +20,15 @@ from canav.commands.common import echo_json
               help="Standard deviation of the end-point measurement (mm).")
 @click.option("--second-pass", is_flag=True,
               help="Correct again if the residual is above 3 standard errors (Borenstein's rule).")
+@click.option("--max-passes", type=int, default=2, show_default=True,
+              help="Most correction passes with --second-pass.")
 @click.option("--scale", is_flag=True, help="Also run the straight-line scale test (E_s) after UMBMark.")
 @click.option("--scale-distance", type=float, default=1.0, show_default=True,
               help="Straight distance of the scale test (m).")
 @click.option("--out", type=click.Path(dir_okay=False), help="Write the calibration TOML (for canav run --calibration).")
 @click.option("--figure", type=click.Path(dir_okay=False), help="Write the end-point error figure (PNG).")
 @click.option("--json", "as_json", is_flag=True, help="Print the result as JSON.")
-def command(robot_name, start_calibration, side, runs, seed, noise, tape_mm, second_pass, scale,
+def command(robot_name, start_calibration, side, runs, seed, noise, tape_mm, second_pass, max_passes, scale,
             scale_distance, out, figure, as_json):
     """Calibrate the odometry of a simulated robot with Borenstein's UMBMark.
 
@@ -42,7 +44,7 @@ def command(robot_name, start_calibration, side, runs, seed, noise, tape_mm, sec
     if start_calibration:
         robot = robot.with_calibration(load_calibration(start_calibration))
     res = umbmark(robot, side=side, runs=runs, seed=seed, measurement_error_mm=tape_mm,
-                  second_pass=second_pass)
+                  second_pass=second_pass, max_passes=max_passes)
     cal = res.calibration
     sc = None
     if scale:
