@@ -1,0 +1,57 @@
+"""``canav run SCENARIO``: one navigation run on the simulated e-puck."""
+from __future__ import annotations
+
+import click
+
+from canav.commands.common import echo_json, model_option
+
+
+def metrics_table(rows: dict, title: str | None = None):
+    """A small rich table of metric name -> value."""
+    from rich.table import Table
+
+    table = Table(title=title, show_header=True, header_style="bold")
+    table.add_column("metric")
+    table.add_column("value", justify="right")
+    for k, v in rows.items():
+        if isinstance(v, float):
+            v = f"{v:.4f}"
+        table.add_row(k, str(v))
+    return table
+
+
+@click.command("run")
+@click.argument("scenario")
+@model_option
+@click.option("--robot", "robot", metavar="PRESET_OR_FILE",
+              help="Robot preset (ideal, epuck-webots, epuck-real) or robot TOML (default: the scenario's).")
+@click.option("--calibration", type=click.Path(dir_okay=False), help="Calibration TOML from `canav calibrate --out`.")
+@click.option("--seed", type=int, default=0, show_default=True, help="Random seed (same seed, same run).")
+@click.option("--noise", type=float, help="Wheel-slip amplitude (0 = no random error; default the robot's, 0.1).")
+@click.option("--replan-every", type=int, metavar="N", help="Oliveira: re-plan every N moves (default 5).")
+@click.option("--enlarge", type=int, metavar="K", help="Safety-area growth steps.")
+@click.option("--cell-size", type=float, help="Planning cell side in metres.")
+@click.option("--max-time", "max_time_s", type=float, help="Simulated-time limit in seconds.")
+@click.option("--figure", type=click.Path(dir_okay=False), help="Write the paper-style trajectory figure (PNG).")
+@click.option("--json", "as_json", is_flag=True, help="Print the metrics as JSON.")
+def command(scenario, model, robot, calibration, seed, noise, replan_every, enlarge, cell_size, max_time_s,
+            figure, as_json):
+    """Plan and execute one run of SCENARIO and print its metrics."""
+    from rich.console import Console
+
+    from canav.experiment.run import run
+
+    r = run(scenario, model=model, robot=robot, calibration=calibration, seed=seed, noise=noise,
+            replan_every=replan_every, enlarge=enlarge, cell_size=cell_size, max_time_s=max_time_s)
+    if figure:
+        from canav.viz.grid_figure import save_figure
+        from canav.viz.run_figure import run_figure
+        save_figure(run_figure(r), figure)
+    if as_json:
+        echo_json(r.metrics)
+        return 0
+    title = f"{r.scenario.name} · {r.model} · robot {r.robot.name} · seed {seed}"
+    Console().print(metrics_table(r.metrics, title))
+    if figure:
+        click.echo(f"figure: {figure}")
+    return 0

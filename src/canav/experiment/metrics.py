@@ -1,0 +1,138 @@
+"""Metrics of a navigation run (SPEC §8), computed from the recorded trajectory.
+
+All functions take plain arrays (one entry per control step) so they can be checked by hand.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from canav.robot.kernel import _nearest
+
+#: Half-width, in cells, of the window searched for obstacles around each point; beyond it the
+#: clearance is reported as at least this many cells.
+CLEARANCE_WINDOW = 3
+
+
+def rising_edges(flags: np.ndarray, *, initial: bool = False) -> int:
+    """Number of False -> True transitions in ``flags`` (``initial``: the state before the first sample).
+
+    Examples
+    --------
+    >>> rising_edges(np.array([0, 1, 1, 0, 1], bool))
+    2
+    """
+    f = np.asarray(flags, bool)
+    if f.size == 0:
+        return 0
+    prev = np.concatenate(([initial], f[:-1]))
+    return int(np.count_nonzero(f & ~prev))
+
+
+def cells_of_points(grid, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(ix, iy, inside)`` of world points; ``inside`` is False outside the grid."""
+    ix = np.floor((np.asarray(x) - grid.origin[0]) / grid.cell_size).astype(np.int64)
+    iy = np.floor((np.asarray(y) - grid.origin[1]) / grid.cell_size).astype(np.int64)
+    inside = (ix >= 0) & (ix < grid.nx) & (iy >= 0) & (iy < grid.ny)
+    return ix, iy, inside
+
+
+#: **[choice]** How deep the robot centre must be inside the safety area to count as being in it,
+#: as a fraction of the cell size (5 %: 3.5 mm with 7 cm cells). A diagonal move between two
+#: safety cells passes exactly through their shared corner, so the encoders' quantisation alone
+#: (a fraction of a degree per turn) would otherwise count grazes of a corner as invasions.
+INVASION_TOL_CELLS = 0.05
+
+
+def in_region(grid, region: np.ndarray, x, y, *, tol: float = 0.0) -> np.ndarray:
+    """True where the point lies in a cell of the bool array ``region``.
+
+    With ``tol > 0`` the point must be at least ``tol`` inside the region (Chebyshev): the four
+    points ``(x ± tol, y ± tol)`` must all lie in region cells.
+    """
+    x = np.asarray(x, float)
+    y = np.asarray(y, float)
+    region = np.asarray(region, bool)
+    out = np.ones(x.shape, bool)
+    offsets = ((0.0, 0.0),) if tol <= 0 else ((-tol, -tol), (-tol, tol), (tol, -tol), (tol, tol))
+    for dx, dy in offsets:
+        ix, iy, inside = cells_of_points(grid, x + dx, y + dy)
+        hit = np.zeros(x.shape, bool)
+        hit[inside] = region[iy[inside], ix[inside]]
+        out &= hit
+    return out
+
+
+def safety_invasions(grid, enlarged: np.ndarray, x, y, dt: float, *, tol: float | None = None) -> tuple[int, float]:
+    """``(invasions, time_s)``: entries of the robot centre into the safety area (deeper than
+    ``tol`` metres, default ``INVASION_TOL_CELLS`` cells) and the time spent there."""
+    if tol is None:
+        tol = INVASION_TOL_CELLS * grid.cell_size
+    inside = in_region(grid, enlarged, x, y, tol=tol)
+    return rising_edges(inside), float(np.count_nonzero(inside) * dt)
+
+
+def obstacle_distance(grid, x, y, *, border: bool = True) -> np.ndarray:
+    """Distance (m) from each point to the nearest real-obstacle square (and the border wall).
+
+    Squares are searched in a window of ``CLEARANCE_WINDOW`` cells around the point's cell, so a
+    result larger than ``CLEARANCE_WINDOW * cell_size`` means "at least that far". Points inside
+    an obstacle get 0.
+    """
+    x = np.asarray(x, float)
+    y = np.asarray(y, float)
+    cs = grid.cell_size
+    ox, oy = grid.origin
+    ix, iy, _ = cells_of_points(grid, x, y)
+    best = np.full(x.shape, (CLEARANCE_WINDOW + 1) * cs)
+    obs = grid.obstacles
+    w = CLEARANCE_WINDOW
+    for dy in range(-w, w + 1):
+        for dx in range(-w, w + 1):
+            cx, cy = ix + dx, iy + dy
+            ok = (cx >= 0) & (cx < grid.nx) & (cy >= 0) & (cy < grid.ny)
+            hit = np.zeros(x.shape, bool)
+            hit[ok] = obs[cy[ok], cx[ok]]
+            if not hit.any():
+                continue
+            x0, y0 = ox + cx * cs, oy + cy * cs
+            ddx = np.maximum(np.maximum(x0 - x, x - (x0 + cs)), 0.0)
+            ddy = np.maximum(np.maximum(y0 - y, y - (y0 + cs)), 0.0)
+            d = np.hypot(ddx, ddy)
+            best = np.where(hit, np.minimum(best, d), best)
+    if border:
+        wall = np.minimum.reduce([x - ox, ox + grid.nx * cs - x, y - oy, oy + grid.ny * cs - y])
+        best = np.minimum(best, np.maximum(wall, 0.0))
+    return best
+
+
+def min_clearance(grid, x, y, body_radius: float, *, border: bool = True) -> float:
+    """Smallest gap (m) between the robot's disc and a real obstacle or the border (0 = touching).
+
+    Compiled: the same geometry as :func:`obstacle_distance` (which is the readable version and
+    is tested equal), searched over ``CLEARANCE_WINDOW`` cells around each point.
+    """
+    if len(x) == 0:
+        return math.nan
+    obs = np.ascontiguousarray(grid.obstacles, dtype=np.uint8)
+    d = _min_distance(np.ascontiguousarray(x, float), np.ascontiguousarray(y, float), obs,
+                      float(grid.origin[0]), float(grid.origin[1]), float(grid.cell_size), bool(border),
+                      CLEARANCE_WINDOW)
+    return float(max(0.0, min(d, (CLEARANCE_WINDOW + 1) * grid.cell_size) - body_radius))
+
+
+@njit(cache=True)
+def _min_distance(x, y, obs, ox, oy, cell, border, reach):  # pragma: no cover - compiled
+    best = np.inf
+    for i in range(x.shape[0]):
+        d, _, _ = _nearest(x[i], y[i], obs, ox, oy, cell, border, reach)
+        if d < best:
+            best = d
+    return max(best, 0.0)
+
+
+def path_length(x, y) -> float:
+    """Length of the polyline through the points."""
+    return float(np.hypot(np.diff(x), np.diff(y)).sum()) if len(x) > 1 else 0.0

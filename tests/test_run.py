@@ -1,0 +1,153 @@
+import json
+import math
+
+import numpy as np
+import pytest
+from PIL import Image
+
+import canav
+from canav.experiment import metrics as M
+from canav.experiment.run import METRIC_KEYS, move_primitives, run
+from canav.grid import GridMap
+from canav.robot import Drive, Rotate
+
+
+@pytest.fixture(scope="module")
+def paper():
+    return canav.load_scenario("paper-9x18")
+
+
+@pytest.mark.parametrize("model", ["behring", "oliveira"])
+def test_ideal_robot_no_noise_follows_the_plan(paper, model):
+    r = run(paper, model=model, robot="ideal", noise=0)
+    m = r.metrics
+    assert m["outcome"] == "done" and m["reached"]
+    assert m["final_error_m"] < 0.005
+    assert m["collisions"] == 0
+    assert m["invasions"] == 0 and m["time_in_safety_s"] == 0
+    assert m["distance_m"] == pytest.approx(m["planned_length_m"], rel=0.01)
+    assert m["odometry_error_m"] < 0.005
+
+
+def test_paper_run_takes_about_two_minutes(paper):
+    m = run(paper, robot="ideal", noise=0).metrics
+    assert 100 <= m["time_s"] <= 140
+
+
+def test_metrics_keys_and_json(paper):
+    r = run(paper, model="oliveira", seed=3)
+    assert tuple(r.metrics) == METRIC_KEYS
+    json.dumps(r.metrics, allow_nan=False)
+    assert r.metrics["replans"] >= 1 and len(r.plans) == r.metrics["replans"] + 1
+
+
+def test_same_seed_same_run_bit_for_bit(paper):
+    a = run(paper, model="oliveira", seed=11)
+    b = run(paper, model="oliveira", seed=11)
+    c = run(paper, model="oliveira", seed=12)
+    assert json.dumps(a.metrics) == json.dumps(b.metrics)
+    np.testing.assert_array_equal(a.trajectory.x, b.trajectory.x)
+    assert a.metrics != c.metrics
+
+
+def test_systematic_error_without_calibration_leaves_the_route(paper):
+    # epuck-real: D_R/D_L = 0.971, the robot curves right on every leg and is lost
+    m = run(paper, model="behring", robot="epuck-real", noise=0).metrics
+    assert not m["reached"]
+    assert m["collisions"] >= 1
+    assert m["odometry_error_m"] > 0.1  # odometry cannot see the systematic error
+
+
+def test_calibration_with_the_true_geometry_removes_systematic_error(paper, tmp_path):
+    from canav.robot import Calibration, load_robot, save_calibration
+    true = load_robot("epuck-real").true
+    path = save_calibration(tmp_path / "cal.toml", Calibration(true.d_left, true.d_right, true.wheelbase))
+    m = run(paper, model="behring", robot="epuck-real", noise=0, calibration=path).metrics
+    assert m["reached"] and m["collisions"] == 0 and m["final_error_m"] < 0.01
+
+
+def test_move_primitives_turn_the_short_way():
+    p = move_primitives([0, 6, 1, 1], 0, 0.1)
+    assert [type(q) for q in p] == [Drive, Rotate, Drive, Rotate, Drive, Drive]
+    assert p[1].angle == pytest.approx(-math.pi / 2)
+    assert p[3].angle == pytest.approx(3 * math.pi / 4)
+    assert p[4].distance == pytest.approx(0.1 * math.sqrt(2))
+    assert move_primitives([4], 0, 0.1)[0].angle == pytest.approx(-math.pi)
+
+
+def test_overrides_reach_planner_and_robot(paper):
+    r = run(paper, model="oliveira", replan_every=2, enlarge=1, noise=0, robot="ideal", cell_size=0.14)
+    assert r.grid.cell_size == 0.14
+    assert r.metrics["replans"] >= 10
+    assert r.metrics["planned_length_m"] == pytest.approx(2 * 2.325, abs=0.01)
+
+
+def test_timeout_ends_the_run(paper):
+    m = run(paper, max_time_s=10).metrics
+    assert m["outcome"] == "timeout" and not m["reached"] and m["time_s"] <= 10.0 + 1e-9
+
+
+# --- metrics against hand computations --------------------------------------------------------
+
+def test_rising_edges_and_invasions_by_hand():
+    assert M.rising_edges(np.array([1, 1, 0, 1, 0, 0, 1], bool)) == 3  # the first sample rises from False
+    assert M.rising_edges(np.array([1, 1, 0, 1], bool), initial=True) == 1
+    assert M.rising_edges(np.array([1, 0], bool), initial=False) == 1
+    g = GridMap(np.zeros((1, 3), bool), cell_size=1.0)
+    region = np.array([[False, True, False]])
+    x = np.array([0.5, 1.5, 1.5, 2.5, 1.02, 2.5, 1.5])
+    y = np.full(7, 0.5)
+    n, t = M.safety_invasions(g, region, x, y, dt=0.5, tol=0.0)
+    assert (n, t) == (3, 2.0)
+    n, t = M.safety_invasions(g, region, x, y, dt=0.5, tol=0.05)  # 1.02 is only 2 cm inside
+    assert (n, t) == (2, 1.5)
+
+
+def test_clearance_by_hand():
+    obs = np.zeros((3, 3), bool)
+    obs[1, 1] = True
+    g = GridMap(obs, cell_size=1.0)
+    x = np.array([0.5, 0.2, 2.9])
+    y = np.array([1.5, 0.2, 2.9])
+    d = M.obstacle_distance(g, x, y)
+    np.testing.assert_allclose(d, [0.5, 0.2, 0.1])
+    assert M.min_clearance(g, x, y, 0.05) == pytest.approx(0.05)
+    assert M.min_clearance(g, x[:1], y[:1], 0.05, border=False) == pytest.approx(0.45)
+    assert M.path_length(np.array([0, 3.0]), np.array([0, 4.0])) == 5.0
+
+
+# --- CLI --------------------------------------------------------------------------------------
+
+def test_cli_run_json_and_figure(cli, tmp_path):
+    fig = tmp_path / "run.png"
+    code, out, err = cli("run", "paper-9x18", "--model", "oliveira", "--robot", "ideal", "--noise", "0",
+                         "--seed", "4", "--figure", fig, "--json")
+    assert code == 0, err
+    m = json.loads(out)
+    assert set(m) == set(METRIC_KEYS) and m["reached"]
+    with Image.open(fig) as im:
+        assert im.format == "PNG"
+
+
+def test_cli_run_table(cli):
+    code, out, err = cli("run", "paper-9x18", "--robot", "epuck-webots")
+    assert code == 0, err
+    assert "final_error_m" in out and "collisions" in out
+
+
+@pytest.mark.parametrize("args, msg", [
+    (["--robot", "roomba"], "roomba"),
+    (["--noise", "-0.1"], "slip"),
+    (["--calibration", "missing.toml"], "missing.toml"),
+])
+def test_cli_run_bad_input_exit_2(cli, args, msg):
+    code, out, err = cli("run", "paper-9x18", *args)
+    assert code == 2
+    assert msg in err and err.count("\n") == 1 and "Traceback" not in err
+
+
+def test_cli_run_bad_calibration_file(cli, tmp_path):
+    p = tmp_path / "cal.toml"
+    p.write_text("[calibration]\nd_left_m = 'x'\n")
+    code, _, err = cli("run", "paper-9x18", "--calibration", p)
+    assert code == 2 and str(p) in err
