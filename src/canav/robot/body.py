@@ -22,11 +22,14 @@ Model of one control step of length ``dt`` with commanded wheel speeds ``left``,
    so the body slides along walls and around square corners (treated as points). The heading
    always turns (a disc can rotate in place). If pushing cannot find a free position the
    translation of that piece is cancelled, so the body never penetrates (tolerance 1e-12 m).
-4. **Encoders** count whole steps of the **true** wheel rotation ``speed * dt`` (fractions carry
-   over), whether or not the body moves — a blocked robot's wheels keep turning.
+4. **Encoders** count whole steps of the **true** wheel rotation ``speed * dt`` (the fraction of a
+   step carries over, snapped by ``ENCODER_EPS``), whether or not the body moves — a blocked robot's wheels keep turning.
 
-``in_contact`` is True if the disc was within ``CONTACT_EPS`` (1e-9 m) of an obstacle at the end of
-any sub-step of the last step.
+Contact: the disc *touches* when its clearance is at most ``CONTACT_EPS`` (1e-9 m) at the end of a
+sub-step. ``in_contact`` is the **contact episode** flag: it turns on at a touch (any sub-step of
+the step) and off only once the clearance exceeds ``CONTACT_RELEASE`` (1 mm) — **[choice]** a
+hysteresis, so that micrometre wobbles of a robot pressed against a wall (slip during a turn or
+a slide) are one collision, not dozens.
 """
 from __future__ import annotations
 
@@ -40,14 +43,18 @@ from canav.robot.geometry import Geometry, Pose
 from canav.robot.world import World
 
 __all__ = ["Body", "DiffDriveBody", "arc_step", "nearest_geometry", "resolve_position",
-           "CONTACT_EPS", "PENETRATION_TOL", "NOISE_BLOCK", "neighbour_reach"]
+           "CONTACT_EPS", "CONTACT_RELEASE", "ENCODER_EPS", "PENETRATION_TOL", "NOISE_BLOCK", "neighbour_reach"]
 
 #: distance (m) within which the disc counts as touching an obstacle
 CONTACT_EPS = 1e-9
+#: clearance (m) beyond which a contact episode ends
+CONTACT_RELEASE = 1e-3
 #: largest accepted penetration (m) after resolving a sub-step
 PENETRATION_TOL = 1e-12
 #: control steps of slip noise drawn from the generator at a time
 NOISE_BLOCK = 4096
+#: encoder steps: a fraction within this of a whole step counts the step (float round-off)
+ENCODER_EPS = 1e-9
 #: push-out passes per sub-step before the move is cancelled
 PUSH_PASSES = 8
 
@@ -250,7 +257,7 @@ class DiffDriveBody:
         self.noise = np.zeros((0, 2))
         self.noise_index = 0
         self.x = self.y = self.theta = 0.0
-        self.enc_pos_left = self.enc_pos_right = 0.0   # true wheel rotation, in steps (float)
+        self.enc_frac_left = self.enc_frac_right = 0.0  # uncounted fraction of a step, ~[0, 1)
         self.count_left = self.count_right = 0         # whole steps counted
         self.distance = 0.0                            # true path length of the centre
         self._contact = False
@@ -266,7 +273,7 @@ class DiffDriveBody:
             raise InputError(f"start pose ({x:.4f}, {y:.4f}): the body (radius {self.geometry.body_radius} m) "
                              f"overlaps an obstacle or the border (clearance {d:.4f} m)")
         self.x, self.y, self.theta = x, y, th
-        self.enc_pos_left = self.enc_pos_right = 0.0
+        self.enc_frac_left = self.enc_frac_right = 0.0
         self.count_left = self.count_right = 0
         self.distance = 0.0
         self._contact = d <= self.geometry.body_radius + CONTACT_EPS
@@ -310,26 +317,32 @@ class DiffDriveBody:
         dth = (vr - vl) * h / g.wheelbase
         ox, oy, cell, border = self.world.params()
         obs = self.world.obstacles
-        contact = False
+        episode = self._contact
+        touched = False
         for _ in range(self.substeps):
             dx, dy, th_new = arc_step(self.x, self.y, self.theta, ds, dth)
             if obs.shape[1] > 0:
-                nx, ny, _, c = resolve_position(self.x, self.y, self.x + dx, self.y + dy, g.body_radius,
+                nx, ny, d, c = resolve_position(self.x, self.y, self.x + dx, self.y + dy, g.body_radius,
                                                 obs, ox, oy, cell, border, self.reach)
-                contact = contact or c
+                if c:
+                    episode = touched = True
+                elif d > g.body_radius + CONTACT_RELEASE:
+                    episode = False
             else:
                 nx, ny = self.x + dx, self.y + dy
             mx = nx - self.x
             my = ny - self.y
             self.distance += math.sqrt(mx * mx + my * my)
             self.x, self.y, self.theta = nx, ny, th_new
-        self._contact = contact
+        self._contact = episode or touched
         # encoders: whole steps of the true wheel rotation, fractions carried over
-        self.enc_pos_left += left * dt
-        self.enc_pos_right += right * dt
-        cl = int(math.floor(self.enc_pos_left))
-        cr = int(math.floor(self.enc_pos_right))
-        dl = cl - self.count_left
-        dr = cr - self.count_right
-        self.count_left, self.count_right = cl, cr
+        # (the fraction is kept small so float round-off cannot lose a step; ENCODER_EPS snaps it)
+        fl = self.enc_frac_left + left * dt
+        fr = self.enc_frac_right + right * dt
+        dl = int(math.floor(fl + ENCODER_EPS))
+        dr = int(math.floor(fr + ENCODER_EPS))
+        self.enc_frac_left = fl - dl
+        self.enc_frac_right = fr - dr
+        self.count_left += dl
+        self.count_right += dr
         return dl, dr

@@ -21,8 +21,9 @@ Control (the group's e-puck controller, **[choice]** details):
 A run ends ``"done"`` (all primitives finished), ``"stuck"`` (in contact with no true progress —
 the centre moved less than ``STUCK_DISTANCE`` and the heading less than ``STUCK_ANGLE`` — for
 ``stuck_time_s``), or ``"timeout"`` (the clock reached ``max_time_s``; the clock is cumulative over
-continued executions). A collision is the rising edge of the body's contact flag (a body that
-starts in contact does not count one).
+continued executions). A collision is the rising edge of the body's contact-episode flag
+(:attr:`Body.in_contact`; the built-in body ends an episode only once the clearance exceeds 1 mm,
+see :mod:`canav.robot.body`); a body that starts in contact does not count one.
 
 Continuing: ``execute(robot, world, more, state=previous.state)`` carries on with the same body
 pose, encoder fractions, odometry pose, slip-noise stream, contact flag, stuck timer and clock;
@@ -101,8 +102,8 @@ class ExecState:
     odom_x: float
     odom_y: float
     odom_theta: float
-    enc_pos_left: float = 0.0        # true wheel rotation in steps (float)
-    enc_pos_right: float = 0.0
+    enc_frac_left: float = 0.0       # uncounted fraction of an encoder step
+    enc_frac_right: float = 0.0
     count_left: int = 0              # whole encoder steps counted
     count_right: int = 0
     steps: int = 0                   # control steps so far (clock = steps * control_dt)
@@ -320,7 +321,7 @@ def _run_python(robot: Robot, world: World, kinds, values, S: ExecState, limits:
             body.reset(Pose(S.x, S.y, S.theta))
             S.contact = body.in_contact
         body.x, body.y, body.theta = S.x, S.y, S.theta
-        body.enc_pos_left, body.enc_pos_right = S.enc_pos_left, S.enc_pos_right
+        body.enc_frac_left, body.enc_frac_right = S.enc_frac_left, S.enc_frac_right
         body.count_left, body.count_right = S.count_left, S.count_right
         body.distance = S.distance
         body.noise, body.noise_index = S.noise, S.noise_index
@@ -411,7 +412,7 @@ def _run_python(robot: Robot, world: World, kinds, values, S: ExecState, limits:
         moves += 1
 
     if builtin:
-        S.enc_pos_left, S.enc_pos_right = body.enc_pos_left, body.enc_pos_right
+        S.enc_frac_left, S.enc_frac_right = body.enc_frac_left, body.enc_frac_right
         S.distance = body.distance
         S.noise, S.noise_index = body.noise, body.noise_index
     out = np.array(rows, dtype=np.float64).reshape(-1, 9) if record else np.zeros((0, 9))

@@ -17,7 +17,7 @@ import math
 import numpy as np
 from numba import njit
 
-from canav.robot.body import CONTACT_EPS, NOISE_BLOCK, PENETRATION_TOL, PUSH_PASSES
+from canav.robot.body import CONTACT_EPS, CONTACT_RELEASE, ENCODER_EPS, NOISE_BLOCK, PENETRATION_TOL, PUSH_PASSES
 
 __all__ = ["run_fast", "warm_up"]
 
@@ -116,7 +116,7 @@ def _resolve(x, y, tx, ty, r, obs, ox, oy, cell, border, reach):
     return px, py, d, d <= r + CONTACT_EPS
 
 
-# float state fs: 0 x, 1 y, 2 th, 3 odom x, 4 odom y, 5 odom th, 6 enc pos L, 7 enc pos R,
+# float state fs: 0 x, 1 y, 2 th, 3 odom x, 4 odom y, 5 odom th, 6 enc frac L, 7 enc frac R,
 #                 8 distance, 9 anchor x, 10 anchor y, 11 anchor th
 # int state ist:  0 count L, 1 count R, 2 steps, 3 collisions, 4 contact, 5 contact steps,
 #                 6 stuck steps, 7 noise index, 8 primitive, 9 primitive active, 10 cL0, 11 cR0,
@@ -219,12 +219,17 @@ def _kernel(kinds, values, p, ip, obs, fs, ist, noise, rows):
         x = fs[0]
         y = fs[1]
         th = fs[2]
-        contact = False
+        episode = ist[4] != 0
+        touched = False
         for _ in range(substeps):
             dx, dy, th_new = _arc_step(x, y, th, ds, dth)
             if has_obs:
-                nx, ny, _, c = _resolve(x, y, x + dx, y + dy, rad, obs, ox, oy, cell, border, reach)
-                contact = contact or c
+                nx, ny, d, c = _resolve(x, y, x + dx, y + dy, rad, obs, ox, oy, cell, border, reach)
+                if c:
+                    episode = True
+                    touched = True
+                elif d > rad + CONTACT_RELEASE:
+                    episode = False
             else:
                 nx = x + dx
                 ny = y + dy
@@ -237,14 +242,15 @@ def _kernel(kinds, values, p, ip, obs, fs, ist, noise, rows):
         fs[0] = x
         fs[1] = y
         fs[2] = th
-        fs[6] += left * dt
-        fs[7] += right * dt
-        cl = int(math.floor(fs[6]))
-        cr = int(math.floor(fs[7]))
-        dl = cl - ist[0]
-        dr = cr - ist[1]
-        ist[0] = cl
-        ist[1] = cr
+        contact = episode or touched
+        fl = fs[6] + left * dt
+        fr = fs[7] + right * dt
+        dl = int(math.floor(fl + ENCODER_EPS))
+        dr = int(math.floor(fr + ENCODER_EPS))
+        fs[6] = fl - dl
+        fs[7] = fr - dr
+        ist[0] += dl
+        ist[1] += dr
         # ---- odometry
         sl = dl * slb
         sr = dr * srb
@@ -311,8 +317,8 @@ def run_fast(robot, world, kinds, values, S, limits, record):
                   STUCK_DISTANCE, STUCK_ANGLE], dtype=np.float64)
     ip = np.array([limits.substeps, limits.reach, limits.max_steps, limits.stuck_limit,
                    1 if record else 0, 1 if world.border else 0], dtype=np.int64)
-    fs = np.array([S.x, S.y, S.theta, S.odom_x, S.odom_y, S.odom_theta, S.enc_pos_left,
-                   S.enc_pos_right, S.distance, S.anchor_x, S.anchor_y, S.anchor_theta], dtype=np.float64)
+    fs = np.array([S.x, S.y, S.theta, S.odom_x, S.odom_y, S.odom_theta, S.enc_frac_left,
+                   S.enc_frac_right, S.distance, S.anchor_x, S.anchor_y, S.anchor_theta], dtype=np.float64)
     ist = np.array([S.count_left, S.count_right, S.steps, S.collisions, 1 if S.contact else 0,
                     S.contact_steps, S.stuck_steps, S.noise_index, 0, 0, 0, 0, 0, 0], dtype=np.int64)
     noise = np.ascontiguousarray(S.noise, dtype=np.float64).reshape(-1, 2)
@@ -336,7 +342,7 @@ def run_fast(robot, world, kinds, values, S, limits, record):
             rows = np.concatenate([rows, np.empty((rows.shape[0], 9))])
         else:
             break
-    (S.x, S.y, S.theta, S.odom_x, S.odom_y, S.odom_theta, S.enc_pos_left, S.enc_pos_right,
+    (S.x, S.y, S.theta, S.odom_x, S.odom_y, S.odom_theta, S.enc_frac_left, S.enc_frac_right,
      S.distance, S.anchor_x, S.anchor_y, S.anchor_theta) = (float(v) for v in fs)
     S.count_left, S.count_right, S.steps, S.collisions = (int(v) for v in ist[:4])
     S.contact = bool(ist[4])
