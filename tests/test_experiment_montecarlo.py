@@ -212,3 +212,19 @@ def test_dask_cluster_equals_local(dask_cluster, tmp_path):
     assert got == ref
     assert rep.where.startswith("dask") and rep.workers == 2
     assert dict(store.load()) == dict(ref)
+
+
+def test_dask_reproduce_equals_local_and_resumed(dask_cluster, tmp_path):
+    """The real study on the cluster gives the local result bit for bit, also when resumed."""
+    import pandas as pd
+
+    from canav.experiment.reproduce import ReproduceConfig, reproduce
+
+    cfg = ReproduceConfig(seed=5)
+    local = reproduce(cfg, runs=3, workers=1).table
+    half = reproduce(cfg, runs=2, scheduler=dask_cluster, out=tmp_path / "o", figures=False)
+    assert half.execution.where.startswith("dask")
+    full = reproduce(cfg, runs=3, scheduler=dask_cluster, out=tmp_path / "o", resume=True,
+                     figures=False)
+    assert full.execution.skipped == 2 and full.execution.run == 1
+    pd.testing.assert_frame_equal(full.table, local, check_exact=True)

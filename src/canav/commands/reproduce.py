@@ -25,7 +25,7 @@ def _paper(v, fmt) -> str:
     if isinstance(v, str):
         return v
     if isinstance(v, bool):
-        return "reached" if v else "not reached"
+        return "yes" if v else "no"
     return fmt.format(v)
 
 

@@ -21,7 +21,6 @@ from __future__ import annotations
 import functools
 import json
 import math
-import time
 from collections.abc import Mapping, Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -182,10 +181,8 @@ def navigation_job(params: Mapping[str, Any]) -> list[dict]:
             "e_s": robot.e_s, "slip": robot.noise.slip, "seed_navigation": seeds["navigation"]}
     for approach in approaches:
         model, calibrated = parse_approach(approach)
-        t0 = time.perf_counter()
         r = run(scen, model=model, robot=robot, calibration=cal if calibrated else None,
                 seed=seeds["navigation"], **ov)
-        wall = time.perf_counter() - t0
         m = r.metrics
         row = {**base, "approach": approach, "model": model, "calibrated": calibrated}
         for k in METRICS:
@@ -193,7 +190,6 @@ def navigation_job(params: Mapping[str, Any]) -> list[dict]:
             row[k] = v.item() if isinstance(v, np.generic) else v
         row["reached"] = bool(row["reached"])
         row.update(cal_info if calibrated else {})
-        row["wall_s"] = wall
         rows.append(row)
     return rows
 

@@ -97,11 +97,11 @@ def animation_figure(result, *, title: str | None = None):
     return fig, update
 
 
-def save_animation(result, path, *, fps: float = 10.0, speedup: float = 10.0,
-                   max_frames: int = 120, title: str | None = None) -> Path:
+def save_animation(result, path, *, fps: float = 10.0, speedup: float = 15.0,
+                   max_frames: int = 90, title: str | None = None) -> Path:
     """Write an animated GIF of ``result`` (a ``RunResult``) to ``path``.
 
-    ``speedup`` simulated seconds per second of animation (a two-minute run → about 12 s of GIF).
+    ``speedup`` simulated seconds per second of animation (a two-minute run → about 8 s of GIF).
     """
     from matplotlib.animation import FuncAnimation, PillowWriter
 

@@ -15,6 +15,9 @@ from matplotlib.figure import Figure
 
 from canav.experiment.stats import APPROACHES
 
+#: histogram bins of the collision counts: 0, 1, 2-4, 5-9, 10-19, 20+
+COLLISION_BINS = (0, 1, 2, 5, 10, 20, 10**9)
+
 COLOURS = {"behring": "tab:red", "behring+umbmark": "tab:orange", "oliveira": "tab:blue",
            "oliveira+umbmark": "tab:green"}
 
@@ -22,9 +25,18 @@ COLOURS = {"behring": "tab:red", "behring+umbmark": "tab:orange", "oliveira": "t
 def traj_array(result, name: str) -> np.ndarray:
     """Column ``name`` of a run's trajectory (``t, x, y, theta, ox, oy, otheta, contact``)."""
     tr = getattr(result, "trajectory", result)
-    if isinstance(tr, Mapping):
-        return np.asarray(tr[name])
-    return np.asarray(getattr(tr, name))
+    names = (name,) + _ALIASES.get(name, ())
+    for n in names:
+        if isinstance(tr, Mapping):
+            if n in tr:
+                return np.asarray(tr[n])
+        elif hasattr(tr, n):
+            return np.asarray(getattr(tr, n))
+    raise KeyError(f"trajectory has no column {name!r}")
+
+
+_ALIASES = {"ox": ("odom_x",), "oy": ("odom_y",), "otheta": ("odom_theta",),
+            "odom_x": ("ox",), "odom_y": ("oy",), "odom_theta": ("otheta",)}
 
 
 def _grid_and_plan(result):
@@ -112,17 +124,19 @@ def distributions_figure(df, *, approaches=None) -> Figure:
         ax1.plot(k + 1 + jitter.uniform(-0.18, 0.18, d.size), d, ".", alpha=0.35,
                  color=COLOURS.get(a, "grey"), markersize=3)
     ax1.set_ylabel("final error (cm)")
-    ax1.set_yscale("symlog", linthresh=1.0)
+    ax1.set_yscale("log")
     ax1.set_title("final position error per run")
     ax1.tick_params(axis="x", labelsize=8)
-    cmax = int(max([df["collisions"].max(), 0])) if len(df) else 0
-    bins = np.arange(0, cmax + 2) - 0.5
+    edges = COLLISION_BINS
+    labels = [f"{lo}" if hi == lo + 1 else (f"{lo}+" if hi > 10**8 else f"{lo}-{hi - 1}")
+              for lo, hi in zip(edges[:-1], edges[1:])]
     width = 0.8 / max(1, len(names))
     for k, a in enumerate(names):
         c = df.loc[df["approach"] == a, "collisions"].to_numpy(float)
-        h, _ = np.histogram(c, bins=bins)
-        ax2.bar(np.arange(cmax + 1) + (k - (len(names) - 1) / 2) * width, h / max(1, c.size),
+        h, _ = np.histogram(c, bins=np.asarray(edges, float) - 0.5)
+        ax2.bar(np.arange(len(labels)) + (k - (len(names) - 1) / 2) * width, h / max(1, c.size),
                 width=width, color=COLOURS.get(a, "grey"), label=a)
+    ax2.set_xticks(range(len(labels)), labels=labels)
     ax2.set_xlabel("collisions in the run")
     ax2.set_ylabel("fraction of runs")
     ax2.set_title("collisions per run")
