@@ -74,6 +74,15 @@ def test_fast_equals_python(preset, slip, prims, start, world, kw):
     assert fast.collisions >= 1
 
 
+def test_trajectory_buffer_growth(monkeypatch):
+    import canav.robot.kernel as k
+    r = load_robot("epuck-real", slip=0.1)
+    p = prims_of(ROUTE[:4])
+    ref = execute(r, paper_world(), p, START, rng=3, engine="python")
+    monkeypatch.setattr(k, "_row_capacity", lambda *a: 2)
+    assert_same(execute(r, paper_world(), p, START, rng=3), ref)
+
+
 def test_scenario_outcomes_cover_stuck_and_timeout():
     w = World(np.zeros((4, 10), bool), 0.07)
     r = load_robot("ideal", slip=0.1)

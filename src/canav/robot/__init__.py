@@ -53,12 +53,24 @@ Execution
     primitive (int, -1 for row 0)``, one row per control step plus row 0 = state at call start;
     ``as_dict()``.
 
+Model notes (details in :mod:`canav.robot.body` and :mod:`canav.robot.executor`)
+    Commands: ``level * D_mean/D`` per wheel with the believed diameters (opposite signs to
+    rotate); level = cruise, then slow once <= slowdown_steps wheel steps remain. A motion is done
+    when the integer encoder counts (believed geometry) are within half a step of the target.
+    Encoders count whole steps of the true wheel rotation, blocked or not. The body is a disc that
+    never penetrates (1e-12 m) and slides along walls and around square corners. Contact episode:
+    starts at clearance <= 1e-9 m, ends only when clearance > 1 mm (hysteresis); a collision is
+    its rising edge. Stuck: in contact with < 1 mm and < 0.05 rad of true motion for
+    ``stuck_time_s``. Slip noise is drawn as ``rng.random((4096, 2))`` blocks when needed.
+
 Bodies
     ``Body`` protocol: ``reset(pose)``, ``step(dt, left, right) -> (int, int)`` encoder steps,
     ``pose``, ``in_contact``. ``DiffDriveBody(geometry, world, *, slip, rng, max_speed, substeps,
     control_dt)`` is the built-in one (the readable rule); ``Odometry(geometry, pose).update(dl, dr)``.
     ``engine="fast"`` runs the same model compiled (``canav.robot.kernel``), bit-for-bit equal in
-    tests; ``canav.robot.kernel.warm_up()`` compiles/loads it.
+    tests; ``canav.robot.kernel.warm_up()`` compiles/loads it. ``canav.robot.kernel._nearest(x, y,
+    obs_uint8, ox, oy, cell, border, reach) -> (clearance, nx, ny)`` is the compiled clearance
+    query (used by the metrics).
 
 Examples
 --------

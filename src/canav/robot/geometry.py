@@ -201,9 +201,10 @@ class Motion:
 
     Notes
     -----
-    **[choice]** Defaults cruise 250, slow 50, slow-down 80 steps: the paper's 2.09 m route with 11
-    turns takes about two minutes (measured: see ``benchmarks/bench_robot.py``), and the slow
-    final approach (0.4 step per control step) ends each motion within one encoder step.
+    **[choice]** Defaults cruise 250 (3.2 cm/s), slow 50, slow-down 80 steps: the paper scenario's
+    plan-once route (25 moves, 1.95 m, 12 rotations) takes 115 s of robot time, close to the
+    paper's 116–136 s (``benchmarks/bench_robot.py``), and the slow final approach (0.4 step per
+    control step) ends each motion within one encoder step.
     """
 
     cruise: float = 250.0

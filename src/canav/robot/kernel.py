@@ -297,6 +297,13 @@ def _kernel(kinds, values, p, ip, obs, fs, ist, noise, rows):
             return STUCK
 
 
+def _row_capacity(kinds, values, cruise, dt, g) -> int:
+    """A first guess of the trajectory rows needed (the buffer grows if it is short)."""
+    step = 0.5 * math.pi * (g.d_left + g.d_right) / g.steps_per_rev
+    steps = sum(abs(v) / step if k == 0 else abs(v) * g.wheelbase / 2 / step for k, v in zip(kinds, values))
+    return int(1.3 * steps / (cruise * dt)) + 300 * len(kinds) + 16
+
+
 def run_fast(robot, world, kinds, values, S, limits, record):
     """Run the kernel on :class:`~canav.robot.executor.ExecState` ``S`` (updated in place).
 
@@ -323,10 +330,7 @@ def run_fast(robot, world, kinds, values, S, limits, record):
                     S.contact_steps, S.stuck_steps, S.noise_index, 0, 0, 0, 0, 0, 0], dtype=np.int64)
     noise = np.ascontiguousarray(S.noise, dtype=np.float64).reshape(-1, 2)
     if record:
-        cap = 1024
-        for k, v in zip(kinds, values):
-            cap += int(abs(v) / (0.1 if k == 0 else 1.0) * 2000)   # rough guess; grown if short
-        rows = np.empty((cap, 9), dtype=np.float64)
+        rows = np.empty((_row_capacity(kinds, values, m.cruise, m.control_dt, g), 9), dtype=np.float64)
         rows[0] = (S.steps * m.control_dt, S.x, S.y, S.theta, S.odom_x, S.odom_y, S.odom_theta,
                    1.0 if S.contact else 0.0, -1.0)
         ist[12] = 1
