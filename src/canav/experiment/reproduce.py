@@ -34,8 +34,8 @@ from canav.experiment import stats
 
 APPROACHES = stats.APPROACHES
 
-#: default number of runs of ``canav reproduce`` (about a minute with figures on 2 cores)
-DEFAULT_RUNS = 200
+#: default number of runs of ``canav reproduce`` (about 25 s with figures on 2 cores)
+DEFAULT_RUNS = 500
 
 #: default relative σ of the true wheel diameters and wheelbase around the preset
 DEFAULT_SPREAD = 0.005
