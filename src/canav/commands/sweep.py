@@ -10,7 +10,7 @@ from canav.commands.reproduce import JOBS_HELP, SCHED_HELP
 
 def format_points(res) -> str:
     """One line per grid point: its settings, success, final error, collisions."""
-    axes = list(res.config.axes)
+    axes = [a for a, v in res.config.axes.items() if len(v) > 1] or list(res.config.axes)[:1]
     lines = [f"canav sweep {res.config.source}: {len(res.points)} grid points x {res.config.runs} runs, "
              f"seed {res.config.seed}; computed {res.execution.run}, reused {res.execution.skipped}, "
              f"{res.execution.wall_s:.1f} s on {res.execution.where}"]

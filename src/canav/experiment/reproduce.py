@@ -21,6 +21,7 @@ from __future__ import annotations
 import functools
 import json
 import math
+import os
 from collections.abc import Mapping, Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -345,10 +346,13 @@ def write_figures(df, config: ReproduceConfig, outdir: Path, *, animation: bool 
         idx = representative_index(df, a)
         params = config.jobs(idx + 1)[idx].params
         reps[a] = (idx, simulate(params, a))
-    fig = trajectories_figure(reps)
-    files["trajectories"] = str(save_figure(fig, outdir / "trajectories.png"))
-    fig = distributions_figure(df)
-    files["distributions"] = str(save_figure(fig, outdir / "distributions.png"))
+    for name, fig in (("trajectories", trajectories_figure(reps)),
+                      ("distributions", distributions_figure(df))):
+        path = save_figure(fig, outdir / f"{name}.png")
+        mask = os.umask(0)
+        os.umask(mask)
+        os.chmod(path, 0o666 & ~mask)  # the temp file of save_figure is 0600
+        files[name] = str(path)
     if animation and reps:
         from canav.viz.animation import save_animation
         a = "oliveira+umbmark" if "oliveira+umbmark" in reps else next(iter(reps))

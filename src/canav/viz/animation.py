@@ -114,6 +114,9 @@ def save_animation(result, path, *, fps: float = 10.0, speedup: float = 15.0,
     os.close(fd)
     try:
         anim.save(tmp, writer=PillowWriter(fps=fps))
+        mask = os.umask(0)
+        os.umask(mask)
+        os.chmod(tmp, 0o666 & ~mask)  # mkstemp makes 0600
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
