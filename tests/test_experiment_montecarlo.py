@@ -228,3 +228,14 @@ def test_dask_reproduce_equals_local_and_resumed(dask_cluster, tmp_path):
                      figures=False)
     assert full.execution.skipped == 2 and full.execution.run == 1
     pd.testing.assert_frame_equal(full.table, local, check_exact=True)
+
+
+def test_progress_bar_on_a_terminal(monkeypatch):
+    monkeypatch.setattr(sys.stderr, "isatty", lambda: True, raising=False)
+    seen = []
+    with mc.progress_bar(4, description="t") as advance:
+        got = mc.execute(toy_job, jobs(4), workers=1, chunk_size=1,
+                         progress=lambda n: (seen.append(n), advance(n)))
+    assert sum(seen) == 4 and len(got) == 4
+    with mc.progress_bar(4, enabled=False) as advance:   # --quiet: a no-op
+        advance(4)
