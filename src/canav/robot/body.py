@@ -95,7 +95,7 @@ def arc_step(x, y, th, ds, dth):
     return chord * math.cos(a), chord * math.sin(a), th + dth
 
 
-def nearest_geometry(x, y, obs, ox, oy, cell, border, reach):
+def nearest_geometry(x, y, obs, ox, oy, cell, wall, reach):
     """Clearance from point ``(x, y)`` to the nearest obstacle geometry, and its outward normal.
 
     Parameters
@@ -104,8 +104,8 @@ def nearest_geometry(x, y, obs, ox, oy, cell, border, reach):
         Solid cells (``obs[iy, ix] != 0``); an empty array means no obstacles and no border.
     ox, oy, cell : float
         Grid origin and cell size.
-    border : bool
-        Whether the grid border is a wall.
+    wall : float
+        Where the border wall stands: this far (m) outside the grid edge; negative = no wall.
     reach : int
         Only cells within ``reach`` cells (Chebyshev) of the point's cell are examined.
 
@@ -121,11 +121,11 @@ def nearest_geometry(x, y, obs, ox, oy, cell, border, reach):
     ny_, nx_ = obs.shape
     if nx_ == 0:
         return best, bnx, bny
-    if border:
-        x0 = ox
-        x1 = ox + nx_ * cell
-        y0 = oy
-        y1 = oy + ny_ * cell
+    if wall >= 0.0:
+        x0 = ox - wall
+        x1 = ox + nx_ * cell + wall
+        y0 = oy - wall
+        y1 = oy + ny_ * cell + wall
         d = x - x0
         if d < best:
             best, bnx, bny = d, 1.0, 0.0
@@ -174,7 +174,7 @@ def nearest_geometry(x, y, obs, ox, oy, cell, border, reach):
     return best, bnx, bny
 
 
-def resolve_position(x, y, tx, ty, r, obs, ox, oy, cell, border, reach):
+def resolve_position(x, y, tx, ty, r, obs, ox, oy, cell, wall, reach):
     """Move the disc from free position ``(x, y)`` towards ``(tx, ty)`` without penetrating.
 
     The target is pushed out of the nearest penetrated geometry along its normal, up to
@@ -183,18 +183,18 @@ def resolve_position(x, y, tx, ty, r, obs, ox, oy, cell, border, reach):
     """
     px = tx
     py = ty
-    d, nx, ny = nearest_geometry(px, py, obs, ox, oy, cell, border, reach)
+    d, nx, ny = nearest_geometry(px, py, obs, ox, oy, cell, wall, reach)
     for _ in range(PUSH_PASSES):
         if d >= r - PENETRATION_TOL:
             break
         push = r - d
         px += push * nx
         py += push * ny
-        d, nx, ny = nearest_geometry(px, py, obs, ox, oy, cell, border, reach)
+        d, nx, ny = nearest_geometry(px, py, obs, ox, oy, cell, wall, reach)
     if d < r - PENETRATION_TOL:
         px = x
         py = y
-        d, nx, ny = nearest_geometry(px, py, obs, ox, oy, cell, border, reach)
+        d, nx, ny = nearest_geometry(px, py, obs, ox, oy, cell, wall, reach)
     return px, py, d, d <= r + CONTACT_EPS
 
 
@@ -288,8 +288,8 @@ class DiffDriveBody:
 
     def clearance(self, x: float, y: float) -> float:
         """Distance from a centre position to the nearest obstacle geometry (local search)."""
-        ox, oy, cell, border = self.world.params()
-        return nearest_geometry(x, y, self.world.obstacles, ox, oy, cell, border, self.reach)[0]
+        ox, oy, cell, wall = self.world.params()
+        return nearest_geometry(x, y, self.world.obstacles, ox, oy, cell, wall, self.reach)[0]
 
     def draw_slip(self) -> tuple[float, float]:
         """This control step's ``(u_L, u_R)``."""
@@ -315,7 +315,7 @@ class DiffDriveBody:
         h = dt / self.substeps
         ds = 0.5 * (vl + vr) * h
         dth = (vr - vl) * h / g.wheelbase
-        ox, oy, cell, border = self.world.params()
+        ox, oy, cell, wall = self.world.params()
         obs = self.world.obstacles
         episode = self._contact
         touched = False
@@ -323,7 +323,7 @@ class DiffDriveBody:
             dx, dy, th_new = arc_step(self.x, self.y, self.theta, ds, dth)
             if obs.shape[1] > 0:
                 nx, ny, d, c = resolve_position(self.x, self.y, self.x + dx, self.y + dy, g.body_radius,
-                                                obs, ox, oy, cell, border, self.reach)
+                                                obs, ox, oy, cell, wall, self.reach)
                 if c:
                     episode = touched = True
                 elif d > g.body_radius + CONTACT_RELEASE:

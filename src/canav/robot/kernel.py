@@ -38,18 +38,18 @@ def _arc_step(x, y, th, ds, dth):
 
 
 @njit(cache=True)
-def _nearest(x, y, obs, ox, oy, cell, border, reach):
+def _nearest(x, y, obs, ox, oy, cell, wall, reach):
     best = math.inf
     bnx = 0.0
     bny = 0.0
     ny_, nx_ = obs.shape
     if nx_ == 0:
         return best, bnx, bny
-    if border:
-        x0 = ox
-        x1 = ox + nx_ * cell
-        y0 = oy
-        y1 = oy + ny_ * cell
+    if wall >= 0.0:
+        x0 = ox - wall
+        x1 = ox + nx_ * cell + wall
+        y0 = oy - wall
+        y1 = oy + ny_ * cell + wall
         d = x - x0
         if d < best:
             best, bnx, bny = d, 1.0, 0.0
@@ -98,21 +98,21 @@ def _nearest(x, y, obs, ox, oy, cell, border, reach):
 
 
 @njit(cache=True)
-def _resolve(x, y, tx, ty, r, obs, ox, oy, cell, border, reach):
+def _resolve(x, y, tx, ty, r, obs, ox, oy, cell, wall, reach):
     px = tx
     py = ty
-    d, nx, ny = _nearest(px, py, obs, ox, oy, cell, border, reach)
+    d, nx, ny = _nearest(px, py, obs, ox, oy, cell, wall, reach)
     for _ in range(PUSH_PASSES):
         if d >= r - PENETRATION_TOL:
             break
         push = r - d
         px += push * nx
         py += push * ny
-        d, nx, ny = _nearest(px, py, obs, ox, oy, cell, border, reach)
+        d, nx, ny = _nearest(px, py, obs, ox, oy, cell, wall, reach)
     if d < r - PENETRATION_TOL:
         px = x
         py = y
-        d, nx, ny = _nearest(px, py, obs, ox, oy, cell, border, reach)
+        d, nx, ny = _nearest(px, py, obs, ox, oy, cell, wall, reach)
     return px, py, d, d <= r + CONTACT_EPS
 
 
@@ -124,7 +124,7 @@ def _resolve(x, y, tx, ty, r, obs, ox, oy, cell, border, reach):
 # float params p: 0 dt, 1 max speed, 2 slip, 3 true step L, 4 true step R, 5 true b, 6 radius,
 #                 7 believed step L, 8 believed step R, 9 believed b, 10 cruise, 11 slow,
 #                 12 slowdown steps, 13 origin x, 14 origin y, 15 cell, 16 ratio L, 17 ratio R,
-#                 18 stuck distance, 19 stuck angle
+#                 18 stuck distance, 19 stuck angle, 20 border wall margin
 # int params ip:  0 substeps, 1 reach, 2 max steps, 3 stuck limit, 4 record, 5 border
 @njit(cache=True)
 def _kernel(kinds, values, p, ip, obs, fs, ist, noise, rows):
@@ -153,7 +153,7 @@ def _kernel(kinds, values, p, ip, obs, fs, ist, noise, rows):
     max_steps = ip[2]
     stuck_limit = ip[3]
     record = ip[4] != 0
-    border = ip[5] != 0
+    wall = p[20] if ip[5] != 0 else -1.0
     has_obs = obs.shape[1] > 0
     stm = 0.5 * (slb + srb)
     n = kinds.shape[0]
@@ -224,7 +224,7 @@ def _kernel(kinds, values, p, ip, obs, fs, ist, noise, rows):
         for _ in range(substeps):
             dx, dy, th_new = _arc_step(x, y, th, ds, dth)
             if has_obs:
-                nx, ny, d, c = _resolve(x, y, x + dx, y + dy, rad, obs, ox, oy, cell, border, reach)
+                nx, ny, d, c = _resolve(x, y, x + dx, y + dy, rad, obs, ox, oy, cell, wall, reach)
                 if c:
                     episode = True
                     touched = True
@@ -321,7 +321,7 @@ def run_fast(robot, world, kinds, values, S, limits, record):
                   math.pi * g.d_left / g.steps_per_rev, math.pi * g.d_right / g.steps_per_rev,
                   g.wheelbase, m.cruise, m.slow, m.slowdown_steps,
                   world.origin[0], world.origin[1], world.cell_size, dm / g.d_left, dm / g.d_right,
-                  STUCK_DISTANCE, STUCK_ANGLE], dtype=np.float64)
+                  STUCK_DISTANCE, STUCK_ANGLE, world.border_margin], dtype=np.float64)
     ip = np.array([limits.substeps, limits.reach, limits.max_steps, limits.stuck_limit,
                    1 if record else 0, 1 if world.border else 0], dtype=np.int64)
     fs = np.array([S.x, S.y, S.theta, S.odom_x, S.odom_y, S.odom_theta, S.enc_frac_left,

@@ -25,6 +25,9 @@ class World:
         World position of the lower-left corner of cell (0, 0).
     border : bool
         If True the outside of the grid is a wall (SPEC §1). Ignored (False) without a grid.
+    border_margin : float
+        The wall stands this far (m) outside the grid edge (default 0: on the edge, SPEC §1).
+        A navigation run sets a small margin (see :mod:`canav.experiment.run`).
 
     Examples
     --------
@@ -40,6 +43,7 @@ class World:
     origin: tuple[float, float] = (0.0, 0.0)
     border: bool = True
     source: str = field(default="world", compare=False)
+    border_margin: float = 0.0
 
     def __post_init__(self):
         cs = self.cell_size
@@ -54,6 +58,11 @@ class World:
         if not (math.isfinite(ox) and math.isfinite(oy)):
             raise InputError(f"{self.source}: origin: must be finite, got {self.origin!r}")
         object.__setattr__(self, "origin", (ox, oy))
+        bm = self.border_margin
+        if isinstance(bm, bool) or not isinstance(bm, (int, float, np.floating, np.integer)) \
+                or not math.isfinite(float(bm)) or float(bm) < 0:
+            raise InputError(f"{self.source}: border_margin: must be a number >= 0, got {bm!r}")
+        object.__setattr__(self, "border_margin", float(bm))
         if self.obstacles is None:
             obs = np.zeros((0, 0), dtype=np.uint8)
             object.__setattr__(self, "border", False)
@@ -73,10 +82,10 @@ class World:
         return cls(None)
 
     @classmethod
-    def from_grid(cls, grid, border: bool = True) -> "World":
+    def from_grid(cls, grid, border: bool = True, border_margin: float = 0.0) -> "World":
         """The world of a :class:`canav.grid.GridMap` (its real-obstacle cells, its border)."""
         return cls(np.asarray(grid.obstacles, bool), grid.cell_size, grid.origin, border,
-                   getattr(grid, "source", "grid"))
+                   getattr(grid, "source", "grid"), border_margin)
 
     @property
     def nx(self) -> int:
@@ -91,9 +100,14 @@ class World:
         """True if there is anything to collide with."""
         return self.nx > 0 and (self.border or bool(self.obstacles.any()))
 
-    def params(self) -> tuple[float, float, float, bool]:
-        """``(origin_x, origin_y, cell_size, border)`` as plain values for the physics helpers."""
-        return self.origin[0], self.origin[1], self.cell_size, self.border
+    @property
+    def wall(self) -> float:
+        """How far outside the grid edge the border wall stands (m); -1 if there is no wall."""
+        return self.border_margin if self.border else -1.0
+
+    def params(self) -> tuple[float, float, float, float]:
+        """``(origin_x, origin_y, cell_size, wall)`` as plain values for the physics helpers."""
+        return self.origin[0], self.origin[1], self.cell_size, self.wall
 
     def clearance(self, x: float, y: float) -> float:
         """Distance from point ``(x, y)`` to the nearest obstacle square or border wall.
@@ -107,5 +121,5 @@ class World:
             return math.inf
         reach = max(self.nx, self.ny)
         d, _, _ = nearest_geometry(float(x), float(y), self.obstacles, self.origin[0], self.origin[1],
-                                   self.cell_size, self.border, reach)
+                                   self.cell_size, self.wall, reach)
         return d
