@@ -73,6 +73,8 @@ def test_move_primitives_turn_the_short_way():
     assert p[3].angle == pytest.approx(3 * math.pi / 4)
     assert p[4].distance == pytest.approx(0.1 * math.sqrt(2))
     assert move_primitives([4], 0, 0.1)[0].angle == pytest.approx(-math.pi)
+    # re-planning turns from the odometry's angle
+    assert move_primitives([2, 2], 1, 0.1, start_angle=math.radians(50))[0].angle == pytest.approx(math.radians(40))
 
 
 def test_overrides_reach_planner_and_robot(paper):
@@ -111,8 +113,9 @@ def test_clearance_by_hand():
     y = np.array([1.5, 0.2, 2.9])
     d = M.obstacle_distance(g, x, y)
     np.testing.assert_allclose(d, [0.5, 0.2, 0.1])
+    np.testing.assert_allclose(M.obstacle_distance(g, x, y, wall=0.01), [0.5, 0.21, 0.11])
     assert M.min_clearance(g, x, y, 0.05) == pytest.approx(0.05)
-    assert M.min_clearance(g, x[:1], y[:1], 0.05, border=False) == pytest.approx(0.45)
+    assert M.min_clearance(g, x[:1], y[:1], 0.05, wall=-1.0) == pytest.approx(0.45)
     assert M.path_length(np.array([0, 3.0]), np.array([0, 4.0])) == 5.0
 
 

@@ -74,8 +74,11 @@ def safety_invasions(grid, enlarged: np.ndarray, x, y, dt: float, *, tol: float 
     return rising_edges(inside), float(np.count_nonzero(inside) * dt)
 
 
-def obstacle_distance(grid, x, y, *, border: bool = True) -> np.ndarray:
-    """Distance (m) from each point to the nearest real-obstacle square (and the border wall).
+def obstacle_distance(grid, x, y, *, wall: float = 0.0) -> np.ndarray:
+    """Distance (m) from each point to the nearest real-obstacle square and the border wall.
+
+    ``wall``: how far outside the grid edge the border wall stands (negative: no wall), as in
+    :class:`canav.robot.World`.
 
     Squares are searched in a window of ``CLEARANCE_WINDOW`` cells around the point's cell, so a
     result larger than ``CLEARANCE_WINDOW * cell_size`` means "at least that far". Points inside
@@ -102,13 +105,13 @@ def obstacle_distance(grid, x, y, *, border: bool = True) -> np.ndarray:
             ddy = np.maximum(np.maximum(y0 - y, y - (y0 + cs)), 0.0)
             d = np.hypot(ddx, ddy)
             best = np.where(hit, np.minimum(best, d), best)
-    if border:
-        wall = np.minimum.reduce([x - ox, ox + grid.nx * cs - x, y - oy, oy + grid.ny * cs - y])
-        best = np.minimum(best, np.maximum(wall, 0.0))
+    if wall >= 0:
+        gap = np.minimum.reduce([x - ox, ox + grid.nx * cs - x, y - oy, oy + grid.ny * cs - y]) + wall
+        best = np.minimum(best, np.maximum(gap, 0.0))
     return best
 
 
-def min_clearance(grid, x, y, body_radius: float, *, border: bool = True) -> float:
+def min_clearance(grid, x, y, body_radius: float, *, wall: float = 0.0) -> float:
     """Smallest gap (m) between the robot's disc and a real obstacle or the border (0 = touching).
 
     Compiled: the same geometry as :func:`obstacle_distance` (which is the readable version and
@@ -118,16 +121,16 @@ def min_clearance(grid, x, y, body_radius: float, *, border: bool = True) -> flo
         return math.nan
     obs = np.ascontiguousarray(grid.obstacles, dtype=np.uint8)
     d = _min_distance(np.ascontiguousarray(x, float), np.ascontiguousarray(y, float), obs,
-                      float(grid.origin[0]), float(grid.origin[1]), float(grid.cell_size), bool(border),
+                      float(grid.origin[0]), float(grid.origin[1]), float(grid.cell_size), float(wall),
                       CLEARANCE_WINDOW)
     return float(max(0.0, min(d, (CLEARANCE_WINDOW + 1) * grid.cell_size) - body_radius))
 
 
 @njit(cache=True)
-def _min_distance(x, y, obs, ox, oy, cell, border, reach):  # pragma: no cover - compiled
+def _min_distance(x, y, obs, ox, oy, cell, wall, reach):  # pragma: no cover - compiled
     best = np.inf
     for i in range(x.shape[0]):
-        d, _, _ = _nearest(x[i], y[i], obs, ox, oy, cell, border, reach)
+        d, _, _ = _nearest(x[i], y[i], obs, ox, oy, cell, wall, reach)
         if d < best:
             best = d
     return max(best, 0.0)

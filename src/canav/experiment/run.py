@@ -4,9 +4,20 @@ Behring plans once; each move is *rotate on the spot by the difference of comman
 then *drive one cell* (√2 cells diagonally); the robot never looks at its odometric heading.
 Oliveira executes ``replan_every`` moves, then takes its cell (the cell containing the odometry
 position, clamped into the map) and heading (odometry θ snapped to the nearest of the 8) and plans
-again from there; the first rotation of a new plan is from that snapped heading. A run ends when
+again from there. **[choice]** The first rotation of a new plan turns from the odometry's θ (not
+from the snapped heading) to the new move's heading, so re-planning also removes the turning
+error the odometry can see (the encoders' quantisation and any slow-down overshoot); the
+systematic errors it cannot see remain, which is what calibration is for. A run ends when
 the plan is done (for Oliveira: when the odometry cell is the goal), or ``stuck``, ``timeout``,
 or ``lost`` (re-planning found no route, e.g. odometry inside a closed pocket).
+
+**[choice]** The arena wall stands ``BORDER_MARGIN_CELLS`` (5 %) of a cell outside the grid edge
+(3.5 mm with 7 cm cells; set ``border_margin=`` in metres, or ``[run] border_margin``). The planner
+has no safety area along the border (only real obstacles are enlarged; the paper route needs the
+border rows), so routes run through border cells, where a 70 mm robot centred in a 70 mm cell would
+touch an edge-flush wall exactly and the encoders' quantisation would make it graze the wall at
+random. A real arena's walls stand around the floor grid, not on its edge line. Drifting more than
+the margin towards the wall is a collision.
 
 **[choice]** ``reached`` is true when the plan was completed and the true final centre lies within
 one cell size of the goal-cell centre (the paper calls its 5.18 cm run "reached" with 7 cm cells).
@@ -23,6 +34,8 @@ from canav.experiment import metrics as M
 from canav.experiment.scenario import Scenario, load_scenario
 from canav.grid import GridMap, heading_angle, snap_heading
 from canav.planning import Plan, Planner
+
+BORDER_MARGIN_CELLS = 0.05
 
 METRIC_KEYS = ("reached", "final_error_m", "collisions", "invasions", "time_in_safety_s",
                "min_clearance_m", "distance_m", "planned_length_m", "time_s", "replans",
@@ -63,14 +76,22 @@ class RunResult:
         return self.plan.fields["enlarged"]
 
 
-def move_primitives(headings, previous_heading: int, cell_size: float):
-    """Rotate + Drive primitives for a move sequence, starting from ``previous_heading``."""
+def move_primitives(headings, previous_heading: int, cell_size: float, *, start_angle: float | None = None):
+    """Rotate + Drive primitives for a move sequence, starting from ``previous_heading``.
+
+    Each rotation is the difference of commanded headings, the shortest way (−180°..135°). With
+    ``start_angle`` (radians, the odometry's heading) the first rotation turns from that angle to
+    the first move's heading instead, which removes the turning error odometry has seen so far.
+    """
     from canav.robot import Drive, Rotate
 
     prims = []
     h = previous_heading
-    for k in headings:
-        turn = ((k - h + 4) % 8 - 4) * (math.pi / 4.0)  # shortest way, -180..135 degrees
+    for i, k in enumerate(headings):
+        if i == 0 and start_angle is not None:
+            turn = math.remainder(heading_angle(k) - start_angle, 2.0 * math.pi)
+        else:
+            turn = ((k - h + 4) % 8 - 4) * (math.pi / 4.0)
         if turn:
             prims.append(Rotate(turn))
         prims.append(Drive(cell_size * (math.sqrt(2.0) if k % 2 else 1.0)))
@@ -100,7 +121,8 @@ def resolve_robot(robot, scenario: Scenario, calibration=None, noise=None):
 def run(scenario, model: str | None = "behring", robot=None, calibration=None, seed=0, *,
         cell_size: float | None = None, enlarge: int | None = None, replan_every: int | None = None,
         noise: float | None = None, neighbourhood: str | None = None, proximity: str | None = None,
-        max_time_s: float | None = None, stuck_time_s: float | None = None, record: bool = True,
+        max_time_s: float | None = None, stuck_time_s: float | None = None,
+        border_margin: float | None = None, record: bool = True,
         engine: str = "fast", planner: Planner | None = None) -> RunResult:
     """Plan and execute one navigation run on the simulated e-puck.
 
@@ -121,6 +143,8 @@ def run(scenario, model: str | None = "behring", robot=None, calibration=None, s
         Overrides of the scenario's settings (``noise`` is the wheel-slip amplitude; 0 = off).
     max_time_s, stuck_time_s : float, optional
         Simulated-time limit of the run and the blocked-in-contact limit.
+    border_margin : float, optional
+        How far (m) outside the grid edge the arena wall stands (default 5 % of a cell).
     record : bool
         Keep the trajectory (metrics need it; ``False`` only drops it from the result).
     engine : {"fast", "python"}
@@ -149,7 +173,9 @@ def run(scenario, model: str | None = "behring", robot=None, calibration=None, s
     if planner is None or planner.config != cfg or planner.grid is not grid:
         planner = Planner(grid, s.goal, cfg, keep_free=[s.start])
     first = planner.plan(s.start, s.heading)
-    world = World.from_grid(grid)
+    if border_margin is None:
+        border_margin = s.run.get("border_margin", BORDER_MARGIN_CELLS * grid.cell_size)
+    world = World.from_grid(grid, border_margin=border_margin)
     x0, y0 = grid.cell_center(s.start)
     start = Pose(x0, y0, heading_angle(s.heading))
     rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
@@ -165,13 +191,13 @@ def run(scenario, model: str | None = "behring", robot=None, calibration=None, s
         segments.append(ex.trajectory)
         outcome = ex.outcome
     else:
-        current, heading, n = first, s.heading, cfg.replan_every
+        current, heading, angle, n = first, s.heading, None, cfg.replan_every
         max_replans = 4 * grid.obstacles.size + 10
         while True:
             chunk = current.headings[:n]
             if not chunk:
                 break
-            prims = move_primitives(chunk, heading, grid.cell_size)
+            prims = move_primitives(chunk, heading, grid.cell_size, start_angle=angle)
             if state is None:
                 ex = execute(rob, world, prims, start, rng=rng, **limits, engine=engine)
             else:
@@ -183,7 +209,7 @@ def run(scenario, model: str | None = "behring", robot=None, calibration=None, s
                 break
             odo = ex.odom_pose
             cell = planner.cell_of(odo.x, odo.y)
-            heading = snap_heading(odo.theta)
+            heading, angle = snap_heading(odo.theta), odo.theta
             if cell == s.goal:
                 break
             if replans >= max_replans:
@@ -197,7 +223,7 @@ def run(scenario, model: str | None = "behring", robot=None, calibration=None, s
             replans += 1
             plans.append(current)
     traj = _concat(segments)
-    result_metrics = _metrics(s, planner, first, traj, rob, outcome, replans, ex)
+    result_metrics = _metrics(s, first, traj, rob, outcome, replans, ex, world.wall)
     return RunResult(metrics=result_metrics, trajectory=traj if record else None, plan=first, plans=plans,
                      scenario=s, robot=rob, model=cfg.model, seed=seed if isinstance(seed, int) else -1,
                      events=_events(traj, grid, first.fields["enlarged"]))
@@ -225,7 +251,7 @@ def _concat(segments):
     return Trajectory(**{k: np.concatenate([p[k] for p in parts]) for k in parts[0]})
 
 
-def _metrics(s: Scenario, planner: Planner, first: Plan, traj, rob, outcome: str, replans: int, ex) -> dict:
+def _metrics(s: Scenario, first: Plan, traj, rob, outcome: str, replans: int, ex, wall: float) -> dict:
     grid = s.grid
     gx, gy = grid.cell_center(s.goal)
     tx, ty = float(traj.x[-1]), float(traj.y[-1])
@@ -239,7 +265,7 @@ def _metrics(s: Scenario, planner: Planner, first: Plan, traj, rob, outcome: str
         "collisions": int(ex.collisions),
         "invasions": invasions,
         "time_in_safety_s": t_safety,
-        "min_clearance_m": M.min_clearance(grid, traj.x, traj.y, rob.true.body_radius),
+        "min_clearance_m": M.min_clearance(grid, traj.x, traj.y, rob.true.body_radius, wall=wall),
         "distance_m": float(ex.distance_m),
         "planned_length_m": float(first.length_m),
         "time_s": float(ex.time_s),

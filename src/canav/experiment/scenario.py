@@ -27,7 +27,7 @@ A scenario file looks like this (every key is optional except the map)::
     [robot]                       # canav.robot.load_robot(preset, **overrides)
     preset = "epuck-webots"
 
-    [run]                         # seed, max_time_s, stuck_time_s
+    [run]                         # seed, max_time_s, stuck_time_s, border_margin (m)
 
 Unknown keys are errors. Built-in scenarios (``paper-9x18``) load by name.
 """
@@ -45,7 +45,7 @@ from canav.planning.config import PlannerConfig
 TOP_KEYS = {"name", "description", "cell_size", "map", "start", "goal", "planner", "robot", "run"}
 MAP_KEYS = {"text", "file"}
 ENDPOINT_KEYS = {"cell", "world", "heading"}
-RUN_KEYS = {"seed", "max_time_s", "stuck_time_s"}
+RUN_KEYS = {"seed", "max_time_s", "stuck_time_s", "border_margin"}
 
 
 @dataclass(frozen=True, eq=False)
