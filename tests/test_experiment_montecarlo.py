@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from canav.io import atomic_write_text
 from canav.errors import InputError
 from canav.experiment import montecarlo as mc
 
@@ -112,8 +113,8 @@ def test_without_resume_store_restarts(tmp_path):
 
 def test_atomic_write_replaces(tmp_path):
     p = tmp_path / "x.json"
-    mc.atomic_write_text(p, "one")
-    mc.atomic_write_text(p, "two")
+    atomic_write_text(p, "one")
+    atomic_write_text(p, "two")
     assert p.read_text() == "two" and [q.name for q in tmp_path.iterdir()] == ["x.json"]
 
 

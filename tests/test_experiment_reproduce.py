@@ -12,8 +12,7 @@ matplotlib.use("Agg")
 
 from canav.cli import main  # noqa: E402
 from canav.experiment import montecarlo as mc  # noqa: E402
-from canav.experiment.reproduce import (APPROACHES, ReproduceConfig, draw_robot, job_params,  # noqa: E402
-                                        navigation_job, representative_index, reproduce, simulate)
+from canav.experiment.reproduce import (APPROACHES, ReproduceConfig, draw_robot, navigation_job, representative_index, reproduce, simulate)
 from canav.experiment.sweep import parse_sweep, sweep  # noqa: E402
 
 SUMMARY_KEYS = {"runs", "success_rate", "final_error_mean_m", "final_error_median_m",

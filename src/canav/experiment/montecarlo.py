@@ -37,6 +37,7 @@ from typing import Any
 import numpy as np
 
 from canav.errors import InputError
+from canav.io import atomic_write_text
 
 #: names of the independent streams of one run, in spawn order (never reorder: it changes seeds)
 STREAMS = ("robot", "calibration", "navigation", "spare")
@@ -123,53 +124,6 @@ def run_batch(fn: JobFn, batch: Sequence[Job]) -> list[tuple[str, list[dict]]]:
 
 
 # ----------------------------------------------------------------------------------- run store
-def _fsync_dir(path: Path) -> None:
-    try:
-        fd = os.open(path, os.O_RDONLY)
-    except OSError:  # pragma: no cover - platforms without directory fds
-        return
-    try:
-        os.fsync(fd)
-    except OSError:  # pragma: no cover
-        pass
-    finally:
-        os.close(fd)
-
-
-def _umask() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
-
-
-_UMASK = _umask()
-
-
-def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> None:
-    """Write ``data`` to ``path`` atomically: temp file in the same directory, fsync, os.replace."""
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        os.chmod(tmp, 0o666 & ~_UMASK)  # mkstemp makes 0600; give the usual file mode
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise
-    _fsync_dir(path.parent)
-
-
-def atomic_write_text(path: str | os.PathLike, text: str) -> None:
-    """Text version of :func:`atomic_write_bytes` (UTF-8)."""
-    atomic_write_bytes(path, text.encode("utf-8"))
-
-
 def prepare_out_dir(out: str | os.PathLike, option: str = "--out") -> Path:
     """Create ``out`` if needed and check it is a writable directory, else :class:`InputError`."""
     path = Path(out)

@@ -21,7 +21,6 @@ from __future__ import annotations
 import functools
 import json
 import math
-import os
 from collections.abc import Mapping, Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -32,6 +31,8 @@ import numpy as np
 from canav.errors import InputError
 from canav.experiment import montecarlo as mc
 from canav.experiment import stats
+from canav.experiment.run import METRIC_KEYS
+from canav.io import atomic_write_bytes, atomic_write_text
 
 APPROACHES = stats.APPROACHES
 
@@ -44,9 +45,6 @@ DEFAULT_SPREAD = 0.005
 #: settings a job may override in canav.run (cell size, planner, noise)
 RUN_OVERRIDES = ("cell_size", "enlarge", "replan_every", "neighbourhood", "proximity")
 
-METRICS = ("reached", "final_error_m", "collisions", "invasions", "time_in_safety_s",
-           "min_clearance_m", "distance_m", "planned_length_m", "time_s", "replans",
-           "odometry_error_m", "outcome")
 
 
 def parse_approach(approach: str) -> tuple[str, bool]:
@@ -186,7 +184,7 @@ def navigation_job(params: Mapping[str, Any]) -> list[dict]:
                 seed=seeds["navigation"], **ov)
         m = r.metrics
         row = {**base, "approach": approach, "model": model, "calibrated": calibrated}
-        for k in METRICS:
+        for k in METRIC_KEYS:
             v = m.get(k)
             row[k] = v.item() if isinstance(v, np.generic) else v
         row["reached"] = bool(row["reached"])
@@ -250,12 +248,12 @@ def write_table(df, out: Path, stem: str = "runs") -> dict[str, str]:
 
     files = {}
     csv = out / f"{stem}.csv"
-    mc.atomic_write_text(csv, df.to_csv(index=False))
+    atomic_write_text(csv, df.to_csv(index=False))
     files["csv"] = str(csv)
     pq = out / f"{stem}.parquet"
     buf = io.BytesIO()
     df.to_parquet(buf, index=False)
-    mc.atomic_write_bytes(pq, buf.getvalue())
+    atomic_write_bytes(pq, buf.getvalue())
     files["parquet"] = str(pq)
     return files
 
@@ -328,7 +326,7 @@ def reproduce(config: ReproduceConfig = ReproduceConfig(), *, runs: int = DEFAUL
                          "wall_s": rep.wall_s, "workers": rep.workers, "where": rep.where},
            "files": dict(res.files)}
     path = outdir / "summary.json"
-    mc.atomic_write_text(path, json.dumps(_json_safe(doc), indent=1) + "\n")
+    atomic_write_text(path, json.dumps(_json_safe(doc), indent=1) + "\n")
     res.files["summary"] = str(path)
     return res
 
@@ -348,11 +346,7 @@ def write_figures(df, config: ReproduceConfig, outdir: Path, *, animation: bool 
         reps[a] = (idx, simulate(params, a))
     for name, fig in (("trajectories", trajectories_figure(reps)),
                       ("distributions", distributions_figure(df))):
-        path = save_figure(fig, outdir / f"{name}.png")
-        mask = os.umask(0)
-        os.umask(mask)
-        os.chmod(path, 0o666 & ~mask)  # the temp file of save_figure is 0600
-        files[name] = str(path)
+        files[name] = str(save_figure(fig, outdir / f"{name}.png"))
     if animation and reps:
         from canav.viz.animation import save_animation
         a = "oliveira+umbmark" if "oliveira+umbmark" in reps else next(iter(reps))

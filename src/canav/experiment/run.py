@@ -29,7 +29,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from canav.errors import InputError, UnreachableGoalError
+from canav.errors import UnreachableGoalError
 from canav.experiment import metrics as M
 from canav.experiment.scenario import Scenario, load_scenario
 from canav.grid import GridMap, heading_angle, snap_heading

@@ -32,6 +32,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from canav.io import atomic_write_text
 from canav.errors import InputError
 from canav.experiment import montecarlo as mc
 from canav.experiment import stats
@@ -216,13 +217,13 @@ def sweep(config: SweepConfig, *, runs: int | None = None, seed: int | None = No
     flat = pd.DataFrame([{k: (json.dumps(v) if isinstance(v, list) else v) for k, v in p.items()}
                          for p in points])
     path = outdir / "points.csv"
-    mc.atomic_write_text(path, flat.to_csv(index=False))
+    atomic_write_text(path, flat.to_csv(index=False))
     res.files["points"] = str(path)
     path = outdir / "summary.json"
     doc = {"name": config.name, "source": config.source, "config": config.meta(),
            "runs": config.runs, "points": points,
            "execution": {"jobs": rep.total, "skipped": rep.skipped, "computed": rep.run,
                          "wall_s": rep.wall_s, "workers": rep.workers, "where": rep.where}}
-    mc.atomic_write_text(path, json.dumps(_json_safe(doc), indent=1) + "\n")
+    atomic_write_text(path, json.dumps(_json_safe(doc), indent=1) + "\n")
     res.files["summary"] = str(path)
     return res

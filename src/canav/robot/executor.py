@@ -43,7 +43,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from canav.errors import InputError
-from canav.robot.body import NOISE_BLOCK, Body, DiffDriveBody, neighbour_reach
+from canav.robot.body import Body, DiffDriveBody, neighbour_reach
 from canav.robot.geometry import Pose, Robot
 from canav.robot.odometry import odometry_step
 from canav.robot.world import World

@@ -53,13 +53,13 @@ from __future__ import annotations
 import json
 import math
 import os
-import tempfile
 import tomllib
 from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 from typing import Any, Mapping, NamedTuple
 
 from canav.errors import InputError
+from canav.io import atomic_write_text
 
 __all__ = [
     "Pose", "Geometry", "Noise", "Motion", "Robot", "Calibration", "PRESETS", "DATASHEET",
@@ -459,20 +459,4 @@ def save_calibration(path: str | os.PathLike, cal: Calibration, **extra_fields) 
         for k, v in info.items():
             key = k if k.replace("_", "").replace("-", "").isalnum() else json.dumps(k)
             lines.append(f"{key} = {_toml_value(v, k)}")
-    text = "\n".join(lines) + "\n"
-    folder = path.parent if str(path.parent) else Path(".")
-    try:
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=folder)
-    except OSError as exc:
-        raise InputError(f"{path}: cannot write ({exc.strerror})") from None
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise
-    return path
+    return atomic_write_text(path, "\n".join(lines) + "\n")

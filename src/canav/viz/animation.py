@@ -6,14 +6,13 @@ with the Pillow writer, atomically (temp file + rename).
 """
 from __future__ import annotations
 
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.patches import Circle
 
+from canav.io import atomic_path
 from canav.viz.distributions import _enlarged, _grid_and_plan, _plan_cells, traj_array
 
 
@@ -110,15 +109,6 @@ def save_animation(result, path, *, fps: float = 10.0, speedup: float = 15.0,
     frames = frame_indices(t, fps=fps, speedup=speedup, max_frames=max_frames)
     fig, update = animation_figure(result, title=title)
     anim = FuncAnimation(fig, update, frames=frames.tolist(), blit=False)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".gif", dir=path.parent)
-    os.close(fd)
-    try:
+    with atomic_path(path, suffix=".gif") as tmp:
         anim.save(tmp, writer=PillowWriter(fps=fps))
-        mask = os.umask(0)
-        os.umask(mask)
-        os.chmod(tmp, 0o666 & ~mask)  # mkstemp makes 0600
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
     return path

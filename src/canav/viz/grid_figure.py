@@ -4,15 +4,13 @@ Figures are drawn with matplotlib's object API (no pyplot state), so they work h
 """
 from __future__ import annotations
 
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
 from matplotlib.colors import ListedColormap
 from matplotlib.figure import Figure
 
-from canav.errors import InputError
+from canav.io import atomic_path
 
 GREY = "#b0b0b0"
 
@@ -77,16 +75,7 @@ def plan_figure(grid, plan, *, shade: bool = False, title: str | None = None) ->
 def save_figure(fig: Figure, path, **kwargs) -> Path:
     """Write ``fig`` atomically (temp file in the same folder, then rename); format from the suffix."""
     path = Path(path)
-    folder = path.parent if str(path.parent) else Path(".")
-    if not folder.is_dir():
-        raise InputError(f"{path}: folder {folder} does not exist")
     fmt = path.suffix.lstrip(".").lower() or "png"
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=folder)
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fig.savefig(fh, format=fmt, **kwargs)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, format=fmt, **kwargs)
     return path
