@@ -55,22 +55,33 @@ def in_region(grid, region: np.ndarray, x, y, *, tol: float = 0.0) -> np.ndarray
     x = np.asarray(x, float)
     y = np.asarray(y, float)
     region = np.asarray(region, bool)
-    out = np.ones(x.shape, bool)
-    offsets = ((0.0, 0.0),) if tol <= 0 else ((-tol, -tol), (-tol, tol), (tol, -tol), (tol, tol))
-    for dx, dy in offsets:
-        ix, iy, inside = cells_of_points(grid, x + dx, y + dy)
-        hit = np.zeros(x.shape, bool)
-        hit[inside] = region[iy[inside], ix[inside]]
-        out &= hit
+    ix, iy, inside = cells_of_points(grid, x, y)
+    out = np.zeros(x.shape, bool)
+    out[inside] = region[iy[inside], ix[inside]]
+    if tol > 0:
+        cand = np.flatnonzero(out)  # only points whose own cell is in the region can be inside it
+        keep = np.ones(cand.shape, bool)
+        for dx, dy in ((-tol, -tol), (-tol, tol), (tol, -tol), (tol, tol)):
+            jx, jy, ok = cells_of_points(grid, x[cand] + dx, y[cand] + dy)
+            hit = np.zeros(cand.shape, bool)
+            hit[ok] = region[jy[ok], jx[ok]]
+            keep &= hit
+        out[cand[~keep]] = False
     return out
 
 
-def safety_invasions(grid, enlarged: np.ndarray, x, y, dt: float, *, tol: float | None = None) -> tuple[int, float]:
-    """``(invasions, time_s)``: entries of the robot centre into the safety area (deeper than
-    ``tol`` metres, default ``INVASION_TOL_CELLS`` cells) and the time spent there."""
+def in_safety_area(grid, enlarged: np.ndarray, x, y, *, tol: float | None = None) -> np.ndarray:
+    """True where the robot centre is in the safety area, deeper than ``tol`` metres (default
+    ``INVASION_TOL_CELLS`` of a cell)."""
     if tol is None:
         tol = INVASION_TOL_CELLS * grid.cell_size
-    inside = in_region(grid, enlarged, x, y, tol=tol)
+    return in_region(grid, enlarged, x, y, tol=tol)
+
+
+def safety_invasions(grid, enlarged: np.ndarray, x, y, dt: float, *, tol: float | None = None) -> tuple[int, float]:
+    """``(invasions, time_s)``: entries of the robot centre into the safety area (see
+    :func:`in_safety_area`) and the time spent there."""
+    inside = in_safety_area(grid, enlarged, x, y, tol=tol)
     return rising_edges(inside), float(np.count_nonzero(inside) * dt)
 
 

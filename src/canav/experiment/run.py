@@ -223,10 +223,11 @@ def run(scenario, model: str | None = "behring", robot=None, calibration=None, s
             replans += 1
             plans.append(current)
     traj = _concat(segments)
-    result_metrics = _metrics(s, first, traj, rob, outcome, replans, ex, world.wall)
+    inside = M.in_safety_area(grid, first.fields["enlarged"], traj.x, traj.y)
+    result_metrics = _metrics(s, first, traj, inside, rob, outcome, replans, ex, world.wall)
     return RunResult(metrics=result_metrics, trajectory=traj if record else None, plan=first, plans=plans,
                      scenario=s, robot=rob, model=cfg.model, seed=seed if isinstance(seed, int) else -1,
-                     events=_events(traj, grid, first.fields["enlarged"]))
+                     events=_events(traj, inside))
 
 
 def with_cell_size(s: Scenario, cell_size: float | None) -> Scenario:
@@ -251,13 +252,13 @@ def _concat(segments):
     return Trajectory(**{k: np.concatenate([p[k] for p in parts]) for k in parts[0]})
 
 
-def _metrics(s: Scenario, first: Plan, traj, rob, outcome: str, replans: int, ex, wall: float) -> dict:
+def _metrics(s: Scenario, first: Plan, traj, inside, rob, outcome: str, replans: int, ex, wall: float) -> dict:
     grid = s.grid
     gx, gy = grid.cell_center(s.goal)
     tx, ty = float(traj.x[-1]), float(traj.y[-1])
     final_error = math.hypot(tx - gx, ty - gy)
     dt = rob.motion.control_dt
-    invasions, t_safety = M.safety_invasions(grid, first.fields["enlarged"], traj.x, traj.y, dt)
+    invasions, t_safety = M.rising_edges(inside), float(np.count_nonzero(inside) * dt)
     odo_err = math.hypot(tx - float(traj.odom_x[-1]), ty - float(traj.odom_y[-1]))
     return {
         "reached": bool(outcome == "done" and final_error <= grid.cell_size),
@@ -275,11 +276,10 @@ def _metrics(s: Scenario, first: Plan, traj, rob, outcome: str, replans: int, ex
     }
 
 
-def _events(traj, grid, enlarged) -> dict:
+def _events(traj, inside) -> dict:
     """Positions and times of collisions (contact rising edges) and safety-area invasions."""
     c = np.asarray(traj.contact, bool)
     ci = np.flatnonzero(c & ~np.concatenate(([False], c[:-1])))
-    inside = M.in_region(grid, enlarged, traj.x, traj.y, tol=M.INVASION_TOL_CELLS * grid.cell_size)
     ii = np.flatnonzero(inside & ~np.concatenate(([False], inside[:-1])))
     pick = lambda idx: [(float(traj.t[i]), float(traj.x[i]), float(traj.y[i])) for i in idx]
     return {"collisions": pick(ci), "invasions": pick(ii)}

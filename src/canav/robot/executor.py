@@ -37,6 +37,7 @@ protocol — also the way to plug in another physics engine with ``body=``).
 from __future__ import annotations
 
 import copy
+import dataclasses
 import math
 from dataclasses import dataclass, field
 
@@ -121,7 +122,15 @@ class ExecState:
     body: Body | None = None         # a custom body (python engine) lives here
 
     def copy(self) -> "ExecState":
-        return copy.deepcopy(self)
+        """An independent copy: the random stream and a custom body are duplicated; the noise block
+        is shared (it is replaced, never written, when a new block is drawn)."""
+        new = dataclasses.replace(self)
+        bg = self.rng.bit_generator
+        twin = type(bg)()
+        twin.state = bg.state
+        new.rng = np.random.Generator(twin)
+        new.body = copy.deepcopy(self.body) if self.body is not None else None
+        return new
 
 
 @dataclass(frozen=True, eq=False)
