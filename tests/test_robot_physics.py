@@ -152,3 +152,16 @@ def test_start_overlapping_obstacle_is_an_input_error():
 
 def test_builtin_body_satisfies_protocol():
     assert isinstance(DiffDriveBody(Geometry(), World.empty()), Body)
+
+
+@pytest.mark.parametrize("engine", ["fast", "python"])
+def test_border_wall_margin_moves_the_wall_outward(engine):
+    # an empty 3 x 3 grid of 0.1 m cells; the border wall stands 5 mm outside the grid
+    w = World(np.zeros((3, 3), bool), 0.1, border_margin=0.005)
+    ex = execute(IDEAL, w, [Drive(0.3)], Pose(0.15, 0.15, 0.0), rng=0, engine=engine)
+    assert ex.trajectory.x.max() <= 0.3 + 0.005 - 0.035 + 1e-9
+    assert ex.true_pose.x == pytest.approx(0.27, abs=1e-9)
+    assert ex.collisions == 1
+    assert w.clearance(0.15, 0.15) == pytest.approx(0.155)
+    with pytest.raises(InputError, match="border_margin"):
+        World(np.zeros((3, 3), bool), 0.1, border_margin=-1.0)
