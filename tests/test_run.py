@@ -154,3 +154,16 @@ def test_cli_run_bad_calibration_file(cli, tmp_path):
     p.write_text("[calibration]\nd_left_m = 'x'\n")
     code, _, err = cli("run", "paper-9x18", "--calibration", p)
     assert code == 2 and str(p) in err
+
+
+def test_collisions_with_the_border_are_told_apart(tmp_path):
+    # an open 3 x 12 floor: the robot that curves right (D_R < D_L) ends against the bottom wall
+    m = tmp_path / "floor.txt"
+    m.write_text("............\n.S........G.\n............\n")
+    r = run(canav.load_scenario(m), robot="epuck-real", noise=0, enlarge=0)
+    assert r.metrics["collisions"] >= 1
+    assert r.metrics["border_collisions"] == r.metrics["collisions"]
+    # against a real obstacle it is not a border collision
+    m.write_text("............\n.S........G.\n............\n############\n")
+    r = run(canav.load_scenario(m), robot="epuck-real", noise=0, enlarge=0)
+    assert r.metrics["collisions"] >= 1 and r.metrics["border_collisions"] == 0

@@ -44,7 +44,7 @@ def format_report(res) -> str:
                  f"wall on {rep.where} ({rep.workers} workers)")
     lines.append("")
     hdr = (f"{'approach':<18} {'success':>7} {'err mean':>8} {'median':>7} {'95% CI (cm)':>15} "
-           f"{'coll.rate':>9} {'coll':>5} {'invas':>5} {'safe s':>6} {'dist m':>6} {'time s':>6}")
+           f"{'coll.rate':>9} {'coll':>5} {'wall':>5} {'invas':>5} {'safe s':>6} {'dist m':>6} {'time s':>6}")
     lines.append(hdr)
     lines.append("-" * len(hdr))
     for a, s in res.summary.items():
@@ -53,6 +53,7 @@ def format_report(res) -> str:
             f"{a:<18} {100 * s['success_rate']:6.1f}% {_cm(s['final_error_mean_m']):>8} "
             f"{_cm(s['final_error_median_m']):>7} {'[' + _cm(lo).strip() + ', ' + _cm(hi).strip() + ']':>15} "
             f"{100 * s['collision_rate']:8.1f}% {_f(s.get('collisions_mean'), '{:5.2f}'):>5} "
+            f"{_f(s.get('border_collisions_mean'), '{:5.2f}'):>5} "
             f"{_f(s.get('invasions_mean'), '{:5.2f}'):>5} {_f(s.get('time_in_safety_mean_s'), '{:6.1f}'):>6} "
             f"{_f(s.get('distance_mean_m')):>6} {_f(s.get('time_mean_s'), '{:6.1f}'):>6}")
         p = stats.paper_row(a)
@@ -60,12 +61,13 @@ def format_report(res) -> str:
             lines.append(
                 f"{'  paper (1 run)':<18} {_paper(p['reached'], '{}'):>7} "
                 f"{_paper(None if p['final_error_m'] is None else 100 * p['final_error_m'], '{:.2f}'):>8} "
-                f"{'':>7} {'':>15} {'':>9} {_paper(p['collisions'], '{}'):>5} "
+                f"{'':>7} {'':>15} {'':>9} {_paper(p['collisions'], '{}'):>5} {'':>5} "
                 f"{_paper(p['invasions'], '{}'):>5} {'':>6} {_paper(p['distance_m'], '{:.2f}'):>6} "
                 f"{_paper(p['time_s'], '{:.0f}'):>6}")
     lines.append("")
     lines.append("final error: mean, median and Student-t 95 % CI of the mean, in cm; collision rate ="
-                 " runs with >= 1 collision.")
+                 " runs with >= 1 collision;")
+    lines.append("coll = mean collisions per run (obstacles and border wall), wall = those with the border wall.")
     if res.comparisons:
         lines.append("")
         lines.append("tests (two-sided; pairs = same run index, i.e. same robot and slip seed):")

@@ -37,8 +37,8 @@ from canav.planning import Plan, Planner
 
 BORDER_MARGIN_CELLS = 0.05
 
-METRIC_KEYS = ("reached", "final_error_m", "collisions", "invasions", "time_in_safety_s",
-               "min_clearance_m", "distance_m", "planned_length_m", "time_s", "replans",
+METRIC_KEYS = ("reached", "final_error_m", "collisions", "border_collisions", "invasions",
+               "time_in_safety_s", "min_clearance_m", "distance_m", "planned_length_m", "time_s", "replans",
                "odometry_error_m", "outcome")
 
 
@@ -49,8 +49,10 @@ class RunResult:
     Attributes
     ----------
     metrics : dict
-        ``reached, final_error_m, collisions, invasions, time_in_safety_s, min_clearance_m,
-        distance_m, planned_length_m, time_s, replans, odometry_error_m, outcome`` (JSON-ready).
+        ``reached, final_error_m, collisions, border_collisions, invasions, time_in_safety_s,
+        min_clearance_m, distance_m, planned_length_m, time_s, replans, odometry_error_m,
+        outcome`` (JSON-ready). ``collisions`` counts contact episodes with real obstacles and the
+        border wall; ``border_collisions`` is how many of them were with the border wall.
     trajectory : canav.robot.Trajectory or None
         Per control step: ``t, x, y, theta`` (true), ``odom_x, odom_y, odom_theta``, ``contact``.
     plan : Plan
@@ -224,10 +226,11 @@ def run(scenario, model: str | None = "behring", robot=None, calibration=None, s
             plans.append(current)
     traj = _concat(segments)
     inside = M.in_safety_area(grid, first.fields["enlarged"], traj.x, traj.y)
-    result_metrics = _metrics(s, first, traj, inside, rob, outcome, replans, ex, world.wall)
+    events = _events(traj, inside, grid, world.wall)
+    result_metrics = _metrics(s, first, traj, inside, events, rob, outcome, replans, ex, world.wall)
     return RunResult(metrics=result_metrics, trajectory=traj if record else None, plan=first, plans=plans,
                      scenario=s, robot=rob, model=cfg.model, seed=seed if isinstance(seed, int) else -1,
-                     events=_events(traj, inside))
+                     events=events)
 
 
 def with_cell_size(s: Scenario, cell_size: float | None) -> Scenario:
@@ -252,7 +255,8 @@ def _concat(segments):
     return Trajectory(**{k: np.concatenate([p[k] for p in parts]) for k in parts[0]})
 
 
-def _metrics(s: Scenario, first: Plan, traj, inside, rob, outcome: str, replans: int, ex, wall: float) -> dict:
+def _metrics(s: Scenario, first: Plan, traj, inside, events, rob, outcome: str, replans: int, ex,
+             wall: float) -> dict:
     grid = s.grid
     gx, gy = grid.cell_center(s.goal)
     tx, ty = float(traj.x[-1]), float(traj.y[-1])
@@ -264,6 +268,7 @@ def _metrics(s: Scenario, first: Plan, traj, inside, rob, outcome: str, replans:
         "reached": bool(outcome == "done" and final_error <= grid.cell_size),
         "final_error_m": final_error,
         "collisions": int(ex.collisions),
+        "border_collisions": len(events["border_collisions"]),
         "invasions": invasions,
         "time_in_safety_s": t_safety,
         "min_clearance_m": M.min_clearance(grid, traj.x, traj.y, rob.true.body_radius, wall=wall),
@@ -276,10 +281,16 @@ def _metrics(s: Scenario, first: Plan, traj, inside, rob, outcome: str, replans:
     }
 
 
-def _events(traj, inside) -> dict:
-    """Positions and times of collisions (contact rising edges) and safety-area invasions."""
+def _events(traj, inside, grid, wall: float) -> dict:
+    """``(t, x, y)`` of collisions (contact rising edges), of those with the border wall, and of
+    safety-area invasions. A collision is with the border when the wall is nearer the robot
+    centre than any real obstacle."""
     c = np.asarray(traj.contact, bool)
     ci = np.flatnonzero(c & ~np.concatenate(([False], c[:-1])))
     ii = np.flatnonzero(inside & ~np.concatenate(([False], inside[:-1])))
+    x, y = traj.x[ci], traj.y[ci]
+    to_obstacle = M.obstacle_distance(grid, x, y, wall=-1.0)
+    to_wall = M.obstacle_distance(grid, x, y, wall=wall) if wall >= 0 else np.full(x.shape, np.inf)
+    bi = ci[to_wall < to_obstacle]
     pick = lambda idx: [(float(traj.t[i]), float(traj.x[i]), float(traj.y[i])) for i in idx]
-    return {"collisions": pick(ci), "invasions": pick(ii)}
+    return {"collisions": pick(ci), "border_collisions": pick(bi), "invasions": pick(ii)}

@@ -54,6 +54,7 @@ REQUIRED = ("approach", "reached", "final_error_m", "collisions")
 #: metric column -> summary key of its mean
 MEANS = {
     "collisions": "collisions_mean",
+    "border_collisions": "border_collisions_mean",
     "invasions": "invasions_mean",
     "time_in_safety_s": "time_in_safety_mean_s",
     "min_clearance_m": "min_clearance_mean_m",
