@@ -32,6 +32,11 @@ def test_grid_is_the_product_in_file_order():
                                     "noise": 0.0, "calibration": False}
 
 
+def test_keep_heading_axis_becomes_a_run_override():
+    cfg = parse_sweep("[grid]\nmodel = 'oliveira'\nkeep_heading = [true, false]\n")
+    assert [j.params["overrides"] for j in cfg.jobs(1)] == [{"keep_heading": True}, {"keep_heading": False}]
+
+
 def test_example_file_parses():
     cfg = load_sweep(EXAMPLE)
     assert len(cfg.points()) == 8 and cfg.runs == 10
@@ -46,6 +51,7 @@ def test_example_file_parses():
     ("[grid]\nmodel = 'dijkstra'\n", r"\[grid\].model"),
     ("[grid]\ncell_size = [0.07, -1]\n", r"\[grid\].cell_size"),
     ("[grid]\nreplan_every = [0]\n", r"\[grid\].replan_every"),
+    ("[grid]\nkeep_heading = [1]\n", r"\[grid\].keep_heading"),
     ("runs = 0\n[grid]\nmodel = 'behring'\n", "runs"),
     ("[grid\n", "not valid TOML"),
 ])

@@ -164,3 +164,12 @@ def test_routes_descend_the_distance_field(nx, ny, density, seed, model):
     assert p.moves == d[0, 0]  # every move lowers the distance by exactly one
     assert [d[c.iy, c.ix] for c in p.cells] == list(range(p.moves, -1, -1))
     assert not any(obs[c.iy, c.ix] for c in p.cells)
+
+
+def test_oliveira_without_heading_keeping_takes_the_euclidean_route():
+    behring = canav.plan("paper-9x18", model="behring")
+    cfg = PlannerConfig(model="oliveira", keep_heading=False)
+    oliveira = canav.plan("paper-9x18", model="oliveira", config=cfg)
+    assert oliveira.headings == behring.headings
+    with pytest.raises(InputError, match="keep_heading"):
+        PlannerConfig(keep_heading="yes")

@@ -167,3 +167,9 @@ def test_collisions_with_the_border_are_told_apart(tmp_path):
     m.write_text("............\n.S........G.\n............\n############\n")
     r = run(canav.load_scenario(m), robot="epuck-real", noise=0, enlarge=0)
     assert r.metrics["collisions"] >= 1 and r.metrics["border_collisions"] == 0
+
+
+def test_keep_heading_override_reaches_the_planner(paper):
+    a = run(paper, model="oliveira", keep_heading=False, robot="ideal", noise=0)
+    assert a.plan.headings == canav.plan(paper, model="behring").headings
+    assert a.metrics["planned_length_m"] == pytest.approx(2.093, abs=1e-3)

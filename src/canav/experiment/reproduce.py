@@ -43,7 +43,7 @@ DEFAULT_RUNS = 500
 DEFAULT_SPREAD = 0.005
 
 #: settings a job may override in canav.run (cell size, planner, noise)
-RUN_OVERRIDES = ("cell_size", "enlarge", "replan_every", "neighbourhood", "proximity")
+RUN_OVERRIDES = ("cell_size", "enlarge", "replan_every", "neighbourhood", "proximity", "keep_heading")
 
 
 

@@ -15,7 +15,7 @@ A sweep file (TOML)::
 
 Grid keys (:data:`GRID_KEYS`): ``scenario``, ``model``, ``calibration``, ``robot``,
 ``robot_spread``, ``noise``, ``cell_size``, ``enlarge``, ``replan_every``, ``neighbourhood``,
-``proximity``, ``umbmark_side``, ``umbmark_runs``. Unknown keys, an empty list or an empty grid
+``proximity``, ``keep_heading``, ``umbmark_side``, ``umbmark_runs``. Unknown keys, an empty list or an empty grid
 are :class:`~canav.errors.InputError` naming the file and key.
 
 Run ``i`` of every grid point uses the same robot draw, calibration seed and slip seed (common
@@ -36,8 +36,8 @@ from canav.io import atomic_write_text
 from canav.errors import InputError
 from canav.experiment import montecarlo as mc
 from canav.experiment import stats
-from canav.experiment.reproduce import (DEFAULT_SPREAD, _json_safe, job_params, navigation_job,
-                                        write_table)
+from canav.experiment.reproduce import (DEFAULT_SPREAD, RUN_OVERRIDES, _json_safe, job_params,
+                                        navigation_job, write_table)
 
 TOP_KEYS = ("name", "description", "runs", "seed", "grid")
 
@@ -54,6 +54,7 @@ GRID_DEFAULTS: dict[str, Any] = {
     "replan_every": None,
     "neighbourhood": None,
     "proximity": None,
+    "keep_heading": None,
     "umbmark_side": 0.5,
     "umbmark_runs": 5,
 }
@@ -68,6 +69,9 @@ def _check_value(key: str, v: Any, where: str) -> Any:
     elif key == "model":
         if v not in ("behring", "oliveira"):
             raise InputError(f"{where}: [grid].model: expected 'behring' or 'oliveira', got {v!r}")
+    elif key == "keep_heading":
+        if not isinstance(v, bool):
+            raise InputError(f"{where}: [grid].keep_heading: expected true/false, got {v!r}")
     elif key == "calibration":
         if isinstance(v, str) and v.lower() in ("umbmark", "none", "off", "on"):
             v = v.lower() in ("umbmark", "on")
@@ -111,8 +115,7 @@ class SweepConfig:
         jobs = []
         for pid, p in enumerate(self.points()):
             approach = p["model"] + ("+umbmark" if p["calibration"] else "")
-            ov = {k: p[k] for k in ("cell_size", "enlarge", "replan_every", "neighbourhood",
-                                    "proximity") if p[k] is not None}
+            ov = {k: p[k] for k in RUN_OVERRIDES if p[k] is not None}
             tags = {"point": pid, **{k: p[k] for k in self.axes}}
             for i in range(n):
                 jobs.append(mc.Job(f"p{pid:05d}-r{i:06d}", job_params(

@@ -26,6 +26,9 @@ class PlannerConfig:
         Obstacle-proximity measure used by the Oliveira tie-break inside safety areas.
     replan_every : int
         Oliveira: re-plan from the odometry estimate every this many moves (0 = never).
+    keep_heading : bool
+        Oliveira: among equal-cost cells prefer the move that keeps the current heading before
+        the Euclidean tie-break (SPEC §4.5 **[choice]**; False: the Euclidean rule alone, as Behring).
     """
 
     model: str = "behring"
@@ -33,6 +36,7 @@ class PlannerConfig:
     neighbourhood: str = "moore"
     proximity: str = "chebyshev"
     replan_every: int = 5
+    keep_heading: bool = True
 
     def __post_init__(self):
         check_choice(self.model, MODELS, "model")
@@ -40,6 +44,8 @@ class PlannerConfig:
         check_choice(self.proximity, PROXIMITY_METRICS, "proximity")
         check_count(self.enlarge, "enlarge")
         check_count(self.replan_every, "replan_every")
+        if not isinstance(self.keep_heading, bool):
+            raise InputError(f"keep_heading: expected true or false, got {self.keep_heading!r}")
 
     def with_(self, **changes) -> "PlannerConfig":
         """A copy with some fields changed (``None`` values are ignored)."""

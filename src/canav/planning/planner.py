@@ -143,7 +143,8 @@ class Planner:
                 f"({start.ix}, {start.iy}), {what} the distance wave never reached")
         moves = descend(
             self.cost, start, self.goal, heading=heading, headings=self.headings,
-            proximity=self.fields.get("proximity"), proximity_above=self.big, keep_heading=oliveira,
+            proximity=self.fields.get("proximity"), proximity_above=self.big,
+            keep_heading=oliveira and self.config.keep_heading,
         )
         return Plan(
             cells=cells_of(start, moves), headings=moves,
