@@ -17,7 +17,7 @@ $(STAMP): pyproject.toml | $(PY)
 install: $(STAMP)
 
 demo: install
-	$(VENV)/bin/canav plan paper-9x18
+	$(VENV)/bin/canav reproduce --out reproduce-out
 
 test: install
 	$(PY) -m pytest -q

@@ -75,13 +75,13 @@ def format_report(res) -> str:
             w, u = cmp["final_error_wilcoxon"], cmp.get("final_error_mannwhitney", {})
             lines.append(
                 f"  {cmp['a']} vs {cmp['b']} ({cmp['pairs']} pairs): final error Wilcoxon "
-                f"signed-rank p = {stats.fmt_p(w['p'])} (median diff {_cm(w['median_difference_m']).strip()} cm), "
-                f"Mann-Whitney U p = {stats.fmt_p(u.get('p', math.nan))}")
+                f"signed-rank p {stats.fmt_p(w['p'])} (median diff {_cm(w['median_difference_m']).strip()} cm), "
+                f"Mann-Whitney U p {stats.fmt_p(u.get('p', math.nan))}")
             lines.append(
-                f"      success: Fisher exact p = {stats.fmt_p(cmp['success_fisher']['p'])}, "
-                f"exact McNemar p = {stats.fmt_p(cmp['success_mcnemar']['p'])};  collision rate: "
-                f"Fisher exact p = {stats.fmt_p(cmp['collision_fisher']['p'])}, "
-                f"exact McNemar p = {stats.fmt_p(cmp['collision_mcnemar']['p'])}")
+                f"      success: Fisher exact p {stats.fmt_p(cmp['success_fisher']['p'])}, "
+                f"exact McNemar p {stats.fmt_p(cmp['success_mcnemar']['p'])};  collision rate: "
+                f"Fisher exact p {stats.fmt_p(cmp['collision_fisher']['p'])}, "
+                f"exact McNemar p {stats.fmt_p(cmp['collision_mcnemar']['p'])}")
     if res.files:
         lines.append("")
         lines.append("files: " + ", ".join(res.files.values()))

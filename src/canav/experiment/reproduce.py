@@ -36,8 +36,8 @@ from canav.io import atomic_write_bytes, atomic_write_text
 
 APPROACHES = stats.APPROACHES
 
-#: default number of runs of ``canav reproduce`` (about 25 s with figures on 2 cores)
-DEFAULT_RUNS = 500
+#: default number of runs of ``canav reproduce`` (about 35 s with figures on 2 cores: `make demo`)
+DEFAULT_RUNS = 1000
 
 #: default relative σ of the true wheel diameters and wheelbase around the preset
 DEFAULT_SPREAD = 0.005

@@ -235,10 +235,10 @@ def compare_all(rows, pairs: Iterable[tuple[str, str]] = COMPARISONS, **kw) -> l
 
 
 def fmt_p(p: float) -> str:
-    """A p-value for a table: ``<1e-4`` below that, else 4 significant digits."""
+    """A p-value for a table, with its relation: ``"< 1e-4"`` below that, else ``"= 0.1234"``."""
     if p is None or not math.isfinite(p):
-        return "n/a"
-    return "<1e-4" if p < 1e-4 else f"{p:.4g}"
+        return "= n/a"
+    return "< 1e-4" if p < 1e-4 else f"= {p:.4g}"
 
 
 def paper_row(approach: str) -> Mapping[str, Any]:
