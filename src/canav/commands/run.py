@@ -50,8 +50,8 @@ def command(scenario, model, robot, calibration, seed, noise, replan_every, enla
     if as_json:
         echo_json(r.metrics)
         return 0
-    title = f"{r.scenario.name} · {r.model} · robot {r.robot.name} · seed {seed}"
-    Console().print(metrics_table(r.metrics, title))
+    click.echo(f"{r.scenario.name} · {r.model} · robot {r.robot.name} · seed {seed}")
+    Console().print(metrics_table(r.metrics))
     if figure:
         click.echo(f"figure: {figure}")
     return 0
