@@ -173,3 +173,19 @@ def test_keep_heading_override_reaches_the_planner(paper):
     a = run(paper, model="oliveira", keep_heading=False, robot="ideal", noise=0)
     assert a.plan.headings == canav.plan(paper, model="behring").headings
     assert a.metrics["planned_length_m"] == pytest.approx(2.093, abs=1e-3)
+
+
+def test_cli_set_overrides_robot_geometry(cli):
+    code, out, err = cli("run", "paper-9x18", "--robot", "ideal", "--set", "slip=0", "--json")
+    assert code == 0, err
+    ideal = json.loads(out)
+    code, out, err = cli("run", "paper-9x18", "--robot", "ideal", "--set", "slip=0",
+                         "--set", "true_d_right=0.0405", "--json")
+    assert code == 0, err
+    skewed = json.loads(out)
+    assert ideal["reached"] and skewed["final_error_m"] > 10 * ideal["final_error_m"]
+    for bad, msg in ((["--set", "wheels=3"], "unknown robot setting 'wheels'"),
+                     (["--set", "true_d_left"], "expected KEY=VALUE"),
+                     (["--set", "true_wheelbase=-1"], "wheelbase")):
+        code, _, err = cli("run", "paper-9x18", *bad)
+        assert code == 2 and msg in err and err.count("\n") == 1

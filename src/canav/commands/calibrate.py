@@ -3,10 +3,11 @@ from __future__ import annotations
 
 import click
 
-from canav.commands.common import echo_json
+from canav.commands.common import echo_json, parse_settings, robot_set_option
 
 
 @click.command("calibrate")
+@robot_set_option
 @click.option("--robot", "robot_name", default="epuck-webots", show_default=True,
               help="Robot preset (ideal, epuck-webots, epuck-real) or robot TOML file.")
 @click.option("--calibration", "start_calibration", type=click.Path(dir_okay=False),
@@ -28,7 +29,7 @@ from canav.commands.common import echo_json
 @click.option("--out", type=click.Path(dir_okay=False), help="Write the calibration TOML (for canav run --calibration).")
 @click.option("--figure", type=click.Path(dir_okay=False), help="Write the end-point error figure (PNG).")
 @click.option("--json", "as_json", is_flag=True, help="Print the result as JSON.")
-def command(robot_name, start_calibration, side, runs, seed, noise, tape_mm, second_pass, max_passes, scale,
+def command(robot_set, robot_name, start_calibration, side, runs, seed, noise, tape_mm, second_pass, max_passes, scale,
             scale_distance, out, figure, as_json):
     """Calibrate the odometry of a simulated robot with Borenstein's UMBMark.
 
@@ -38,7 +39,7 @@ def command(robot_name, start_calibration, side, runs, seed, noise, tape_mm, sec
     from canav.calibration import apply_scale, scale_test, umbmark
     from canav.robot import load_calibration, load_robot, save_calibration
 
-    robot = load_robot(robot_name)
+    robot = load_robot(robot_name, **parse_settings(robot_set))
     if noise is not None:
         robot = robot.with_noise(noise)
     if start_calibration:

@@ -25,5 +25,30 @@ def echo_json(obj) -> None:
     click.echo(json.dumps(obj, indent=2, allow_nan=False))
 
 
+def parse_settings(pairs, option: str = "--set") -> dict:
+    """``("true_d_left=0.0405", "slip=0")`` -> ``{"true_d_left": 0.0405, "slip": 0}``."""
+    out = {}
+    for pair in pairs or ():
+        key, sep, text = pair.partition("=")
+        key, text = key.strip(), text.strip()
+        if not sep or not key or not text:
+            raise InputError(f"{option}: expected KEY=VALUE, got {pair!r}")
+        for conv in (int, float):
+            try:
+                out[key] = conv(text)
+                break
+            except ValueError:
+                continue
+        else:
+            out[key] = text
+    return out
+
+
+robot_set_option = click.option(
+    "--set", "robot_set", multiple=True, metavar="KEY=VALUE",
+    help="Override a robot setting, e.g. --set true_d_right=0.0405 --set believed_wheelbase=0.052 "
+         "(true_/believed_ + d_left, d_right, wheelbase, steps_per_rev, body_radius; slip; cruise, "
+         "slow, slowdown_steps, control_dt, max_speed). Repeatable.")
+
 model_option = click.option("--model", type=click.Choice(["behring", "oliveira"]), default=None,
                             help="Planner model (default: the scenario's, else behring).")

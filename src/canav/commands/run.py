@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import click
 
-from canav.commands.common import echo_json, model_option
+from canav.commands.common import echo_json, model_option, parse_settings, robot_set_option
 
 
 def metrics_table(rows: dict, title: str | None = None):
@@ -25,6 +25,7 @@ def metrics_table(rows: dict, title: str | None = None):
 @model_option
 @click.option("--robot", "robot", metavar="PRESET_OR_FILE",
               help="Robot preset (ideal, epuck-webots, epuck-real) or robot TOML (default: the scenario's).")
+@robot_set_option
 @click.option("--calibration", type=click.Path(dir_okay=False), help="Calibration TOML from `canav calibrate --out`.")
 @click.option("--seed", type=int, default=0, show_default=True, help="Random seed (same seed, same run).")
 @click.option("--noise", type=float, help="Wheel-slip amplitude (0 = no random error; default the robot's, 0.1).")
@@ -34,13 +35,18 @@ def metrics_table(rows: dict, title: str | None = None):
 @click.option("--max-time", "max_time_s", type=float, help="Simulated-time limit in seconds.")
 @click.option("--figure", type=click.Path(dir_okay=False), help="Write the paper-style trajectory figure (PNG).")
 @click.option("--json", "as_json", is_flag=True, help="Print the metrics as JSON.")
-def command(scenario, model, robot, calibration, seed, noise, replan_every, enlarge, cell_size, max_time_s,
+def command(scenario, model, robot, robot_set, calibration, seed, noise, replan_every, enlarge, cell_size, max_time_s,
             figure, as_json):
     """Plan and execute one run of SCENARIO and print its metrics."""
     from rich.console import Console
 
-    from canav.experiment.run import run
+    from canav.experiment.run import resolve_robot, run
+    from canav.experiment.scenario import load_scenario
 
+    settings = parse_settings(robot_set)
+    if settings:
+        s = load_scenario(scenario, cell_size=cell_size)
+        scenario, robot = s, resolve_robot(robot, s).with_(**settings)
     r = run(scenario, model=model, robot=robot, calibration=calibration, seed=seed, noise=noise,
             replan_every=replan_every, enlarge=enlarge, cell_size=cell_size, max_time_s=max_time_s)
     if figure:
