@@ -70,3 +70,22 @@ def test_plan_on_a_real_ros_map(cli):
     assert data["cells"][0] == [115, 135] and data["cells"][-1] == [170, 149]
     code, _, err = cli("plan", yaml, "--cell-size", "0.07", "--start", "0,0", "--goal", "170,149")
     assert code == 2 and "start cell (0, 0) is on an obstacle" in err
+
+
+def test_plan_bad_ros_map_files_exit_2(cli, tmp_path):
+    pgm = tmp_path / "m.pgm"
+    pgm.write_bytes(b"P5\n4 2\n255\n" + bytes(8))
+    cases = {
+        "noimage.yaml": "resolution: 0.05\norigin: [0, 0, 0]\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.2\n",
+        "badres.yaml": "image: m.pgm\nresolution: abc\norigin: [0, 0, 0]\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.2\n",
+        "missing.yaml": "image: none.pgm\nresolution: 0.05\norigin: [0, 0, 0]\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.2\n",
+    }
+    short = tmp_path / "short.pgm"
+    short.write_bytes(b"P5\n4 2\n255\n" + bytes(3))
+    cases["short.yaml"] = cases["missing.yaml"].replace("none.pgm", "short.pgm")
+    for name, text in cases.items():
+        y = tmp_path / name
+        y.write_text(text)
+        code, _, err = cli("plan", y, "--start", "0,0", "--goal", "1,0")
+        assert code == 2, (name, err)
+        assert err.count("\n") == 1 and "Traceback" not in err and (name in err or "pgm" in err), err
