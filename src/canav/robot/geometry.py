@@ -202,9 +202,9 @@ class Motion:
     Notes
     -----
     **[choice]** Defaults cruise 250 (3.2 cm/s), slow 50, slow-down 80 steps: the paper scenario's
-    plan-once route (25 moves, 1.95 m, 12 rotations) takes 115 s of robot time, close to the
-    paper's 116–136 s (``benchmarks/bench_robot.py``), and the slow final approach (0.4 step per
-    control step) ends each motion within one encoder step.
+    plan-once route (27 moves, 2.09 m, 12 rotations) takes 122 s of robot time, Oliveira's
+    (2.32 m) 132 s, close to the paper's 116–136 s (``benchmarks/bench_robot.py``), and the slow
+    final approach (0.4 step per control step) ends each motion within one encoder step.
     """
 
     cruise: float = 250.0
