@@ -13,6 +13,7 @@ from typing import NamedTuple
 import numpy as np
 
 from canav.errors import InputError
+from canav.validate import positive as check_positive
 
 #: (dx, dy) of heading k.
 HEADING_STEPS: tuple[tuple[int, int], ...] = (
@@ -63,17 +64,6 @@ def parse_heading(value, name: str = "heading") -> int:
     if isinstance(value, (int, np.integer)) and not isinstance(value, bool) and 0 <= int(value) <= 7:
         return int(value)
     raise InputError(f"{name}: heading must be an index 0..7 or a compass name, got {value!r}")
-
-
-def check_positive(value, name: str) -> float:
-    """Return ``value`` as a float, or raise :class:`InputError` unless it is finite and > 0."""
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise InputError(f"{name}: expected a positive number, got {value!r}") from None
-    if not math.isfinite(v) or v <= 0:
-        raise InputError(f"{name}: must be a positive number, got {value!r}")
-    return v
 
 
 @dataclass(frozen=True, eq=False)

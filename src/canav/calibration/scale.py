@@ -18,9 +18,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from canav.calibration.umbmark import _check_runs, _empty_world, _finite_or_none, _non_negative, seed_sequence
+from canav.calibration.umbmark import _check_runs, _empty_world, _finite_or_none, seed_sequence
 from canav.errors import InputError
-from canav.grid import check_positive
+from canav.validate import non_negative as _non_negative, positive as check_positive
 
 __all__ = ["ScaleResult", "scale_test", "apply_scale"]
 

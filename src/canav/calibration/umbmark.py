@@ -29,7 +29,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from canav.errors import InputError
-from canav.grid import check_positive
+from canav.validate import non_negative as _non_negative, positive as check_positive
 
 __all__ = [
     "UMBMarkCorrection",
@@ -444,16 +444,6 @@ def square_test(robot, side: float = 0.5, runs: int = 5, seed=0,
         results[direction] = out
     b = robot.believed
     return SquareTest.from_runs(L, (b.d_left, b.d_right, b.wheelbase), results["cw"], results["ccw"])
-
-
-def _non_negative(value, name: str) -> float:
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise InputError(f"{name}: expected a non-negative number, got {value!r}") from None
-    if not math.isfinite(v) or v < 0:
-        raise InputError(f"{name}: must be a non-negative number, got {value!r}")
-    return v
 
 
 def corrected_geometry(believed: tuple[float, float, float], correction: UMBMarkCorrection) -> tuple[float, float, float]:

@@ -44,6 +44,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from canav.errors import InputError
+from canav.validate import finite as _finite
 from canav.robot.body import Body, DiffDriveBody, neighbour_reach
 from canav.robot.geometry import Pose, Robot
 from canav.robot.odometry import odometry_step
@@ -59,18 +60,6 @@ STUCK_ANGLE = 0.05
 DEFAULT_MAX_TIME_S = 1800.0
 DEFAULT_STUCK_TIME_S = 5.0
 DRIVE, ROTATE = 0, 1
-
-
-def _finite(v, name):
-    if isinstance(v, bool):
-        raise InputError(f"{name}: expected a number, got {v!r}")
-    try:
-        f = float(v)
-    except (TypeError, ValueError):
-        raise InputError(f"{name}: expected a number, got {v!r}") from None
-    if not math.isfinite(f):
-        raise InputError(f"{name}: must be finite, got {v!r}")
-    return f
 
 
 @dataclass(frozen=True)

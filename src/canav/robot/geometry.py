@@ -60,6 +60,9 @@ from typing import Any, Mapping, NamedTuple
 
 from canav.errors import InputError
 from canav.io import atomic_write_text
+from canav.validate import non_negative as _non_negative
+from canav.validate import positive as _positive
+from canav.validate import positive_int as _positive_int
 
 __all__ = [
     "Pose", "Geometry", "Noise", "Motion", "Robot", "Calibration", "PRESETS", "DATASHEET",
@@ -73,39 +76,6 @@ class Pose(NamedTuple):
     x: float
     y: float
     theta: float
-
-
-def _finite(value, name: str) -> float:
-    if isinstance(value, bool):
-        raise InputError(f"{name}: expected a number, got {value!r}")
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise InputError(f"{name}: expected a number, got {value!r}") from None
-    if not math.isfinite(v):
-        raise InputError(f"{name}: must be finite, got {value!r}")
-    return v
-
-
-def _positive(value, name: str) -> float:
-    v = _finite(value, name)
-    if v <= 0:
-        raise InputError(f"{name}: must be > 0, got {value!r}")
-    return v
-
-
-def _non_negative(value, name: str) -> float:
-    v = _finite(value, name)
-    if v < 0:
-        raise InputError(f"{name}: must be >= 0, got {value!r}")
-    return v
-
-
-def _positive_int(value, name: str) -> int:
-    v = _positive(value, name)
-    if v != int(v):
-        raise InputError(f"{name}: must be a whole number, got {value!r}")
-    return int(v)
 
 
 @dataclass(frozen=True)

@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from canav.errors import InputError
+from canav.validate import non_negative, positive
 
 __all__ = ["World"]
 
@@ -46,11 +47,7 @@ class World:
     border_margin: float = 0.0
 
     def __post_init__(self):
-        cs = self.cell_size
-        if isinstance(cs, bool) or not isinstance(cs, (int, float, np.floating, np.integer)) \
-                or not math.isfinite(float(cs)) or float(cs) <= 0:
-            raise InputError(f"{self.source}: cell_size: must be a positive number, got {cs!r}")
-        object.__setattr__(self, "cell_size", float(cs))
+        object.__setattr__(self, "cell_size", positive(self.cell_size, f"{self.source}: cell_size"))
         try:
             ox, oy = (float(v) for v in self.origin)
         except (TypeError, ValueError):
@@ -58,11 +55,8 @@ class World:
         if not (math.isfinite(ox) and math.isfinite(oy)):
             raise InputError(f"{self.source}: origin: must be finite, got {self.origin!r}")
         object.__setattr__(self, "origin", (ox, oy))
-        bm = self.border_margin
-        if isinstance(bm, bool) or not isinstance(bm, (int, float, np.floating, np.integer)) \
-                or not math.isfinite(float(bm)) or float(bm) < 0:
-            raise InputError(f"{self.source}: border_margin: must be a number >= 0, got {bm!r}")
-        object.__setattr__(self, "border_margin", float(bm))
+        object.__setattr__(self, "border_margin",
+                           non_negative(self.border_margin, f"{self.source}: border_margin"))
         if self.obstacles is None:
             obs = np.zeros((0, 0), dtype=np.uint8)
             object.__setattr__(self, "border", False)
