@@ -189,3 +189,15 @@ def test_cli_set_overrides_robot_geometry(cli):
                      (["--set", "true_wheelbase=-1"], "wheelbase")):
         code, _, err = cli("run", "paper-9x18", *bad)
         assert code == 2 and msg in err and err.count("\n") == 1
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_compiled_clearance_equals_the_readable_one(seed):
+    rng = np.random.default_rng(seed)
+    obs = rng.random((12, 15)) < 0.2
+    g = GridMap(obs, cell_size=0.07, origin=(-0.3, 0.2))
+    x = rng.uniform(-0.35, -0.3 + 15 * 0.07 + 0.05, 400)
+    y = rng.uniform(0.15, 0.2 + 12 * 0.07 + 0.05, 400)
+    for wall in (-1.0, 0.0, 0.0035):
+        readable = max(0.0, M.obstacle_distance(g, x, y, wall=wall).min() - 0.035)
+        assert M.min_clearance(g, x, y, 0.035, wall=wall) == pytest.approx(readable, abs=1e-12)
