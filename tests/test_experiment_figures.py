@@ -1,9 +1,6 @@
 """Figures and GIF of a study, from a real executed trajectory (headless, figures closed)."""
 from __future__ import annotations
 
-import math
-from types import SimpleNamespace
-
 import matplotlib
 import numpy as np
 import pandas as pd
@@ -14,37 +11,15 @@ matplotlib.use("Agg")
 from PIL import Image  # noqa: E402
 
 from canav.viz.animation import frame_indices, save_animation  # noqa: E402
-from canav.viz.distributions import distributions_figure, traj_array, trajectories_figure  # noqa: E402
+from canav.viz.distributions import distributions_figure, trajectories_figure  # noqa: E402
 
 
 @pytest.fixture(scope="module")
 def run_like():
-    """A plan of the paper scenario executed open-loop by the robot simulator."""
-    from canav.experiment.scenario import load_scenario
-    from canav.planning import plan
-    from canav.robot import Drive, Pose, Rotate, World, execute, load_robot
+    """A real run of the paper scenario (uncalibrated epuck-real: it collides)."""
+    from canav.experiment.run import run
 
-    s = load_scenario("paper-9x18")
-    p = plan(s, model="behring")
-    prims, h = [], s.heading
-    for k in p.headings:
-        d = ((k - h + 4) % 8) - 4
-        if d:
-            prims.append(Rotate(d * math.pi / 4))
-        prims.append(Drive(s.grid.cell_size * (math.sqrt(2) if k % 2 else 1.0)))
-        h = k
-    x0, y0 = s.grid.cell_center(s.start)
-    ex = execute(load_robot("epuck-webots"), World.from_grid(s.grid), prims[:12],
-                 Pose(x0, y0, s.heading * math.pi / 4), rng=3)
-    return SimpleNamespace(trajectory=ex.trajectory, plan=p, grid=s.grid,
-                           metrics={"final_error_m": 0.05, "collisions": ex.collisions,
-                                    "reached": False})
-
-
-def test_traj_aliases(run_like):
-    assert np.array_equal(traj_array(run_like, "ox"), run_like.trajectory.odom_x)
-    with pytest.raises(KeyError):
-        traj_array(run_like, "nope")
+    return run("paper-9x18", robot="epuck-real", seed=3)
 
 
 def test_trajectories_and_distributions_figures(run_like, tmp_path):
@@ -52,6 +27,7 @@ def test_trajectories_and_distributions_figures(run_like, tmp_path):
 
     fig = trajectories_figure({"behring": (3, run_like), "oliveira+umbmark": (7, run_like)})
     assert len(fig.axes) == 2 and "run 3" in fig.axes[0].get_title()
+    assert f"{run_like.metrics['collisions']} collisions" in fig.axes[0].get_title()
     save_figure(fig, tmp_path / "t.png")
     df = pd.DataFrame({"approach": ["behring"] * 3 + ["oliveira"] * 3,
                        "final_error_m": [0.1, 0.2, 0.3, 0.01, 0.02, 0.03],

@@ -13,7 +13,6 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Circle
 
 from canav.io import atomic_path
-from canav.viz.distributions import _enlarged, _grid_and_plan, _plan_cells, traj_array
 
 
 def frame_indices(t: np.ndarray, *, fps: float = 10.0, speedup: float = 10.0,
@@ -36,35 +35,22 @@ def frame_indices(t: np.ndarray, *, fps: float = 10.0, speedup: float = 10.0,
 
 
 def animation_figure(result, *, title: str | None = None):
-    """The figure and an ``update(i)`` function drawing sample ``i`` of ``result``'s trajectory."""
+    """The figure and an ``update(i)`` function drawing sample ``i`` of the trajectory of
+    ``result`` (a :class:`canav.experiment.run.RunResult`)."""
     from canav.viz.grid_figure import draw_grid, draw_path
 
-    grid, plan = _grid_and_plan(result)
-    x, y, th = (traj_array(result, k).astype(float) for k in ("x", "y", "theta"))
-    ox, oy, oth = (traj_array(result, k).astype(float) for k in ("ox", "oy", "otheta"))
-    t = traj_array(result, "t").astype(float)
-    contact = traj_array(result, "contact").astype(bool)
-    if grid is not None:
-        ny, nx = grid.shape
-        w = 7.0
-        fig = Figure(figsize=(w, max(2.5, w * ny / nx + 0.7)), dpi=80)
-        ax = fig.add_subplot(1, 1, 1)
-        draw_grid(ax, grid, enlarged=_enlarged(plan), start=getattr(plan, "start", None),
-                  goal=getattr(plan, "goal", None))
-        cells = _plan_cells(plan)
-        if cells:
-            draw_path(ax, grid, cells, linewidth=1.2, alpha=0.6)
-    else:
-        fig = Figure(figsize=(6, 5), dpi=80)
-        ax = fig.add_subplot(1, 1, 1)
-        pad = 0.1
-        ax.set_xlim(min(x.min(), ox.min()) - pad, max(x.max(), ox.max()) + pad)
-        ax.set_ylim(min(y.min(), oy.min()) - pad, max(y.max(), oy.max()) + pad)
-        ax.set_aspect("equal")
-    radius = 0.035
-    robot = getattr(result, "robot", None)
-    if robot is not None and getattr(robot, "true", None) is not None:
-        radius = float(getattr(robot.true, "body_radius", radius))
+    grid, plan, tr = result.grid, result.plan, result.trajectory
+    x, y, th = (np.asarray(v, float) for v in (tr.x, tr.y, tr.theta))
+    ox, oy, oth = (np.asarray(v, float) for v in (tr.odom_x, tr.odom_y, tr.odom_theta))
+    t = np.asarray(tr.t, float)
+    contact = np.asarray(tr.contact, bool)
+    ny, nx = grid.shape
+    w = 7.0
+    fig = Figure(figsize=(w, max(2.5, w * ny / nx + 0.7)), dpi=80)
+    ax = fig.add_subplot(1, 1, 1)
+    draw_grid(ax, grid, enlarged=result.enlarged, start=plan.start, goal=plan.goal)
+    draw_path(ax, grid, plan.cells, linewidth=1.2, alpha=0.6)
+    radius = float(result.robot.true.body_radius)
     trail, = ax.plot([], [], color="black", linewidth=1.2, zorder=6)
     otrail, = ax.plot([], [], color="tab:blue", linewidth=0.9, linestyle="--", zorder=6)
     ghost = Circle((ox[0], oy[0]), radius, facecolor="none", edgecolor="tab:blue",
@@ -105,8 +91,7 @@ def save_animation(result, path, *, fps: float = 10.0, speedup: float = 15.0,
     from matplotlib.animation import FuncAnimation, PillowWriter
 
     path = Path(path)
-    t = traj_array(result, "t")
-    frames = frame_indices(t, fps=fps, speedup=speedup, max_frames=max_frames)
+    frames = frame_indices(result.trajectory.t, fps=fps, speedup=speedup, max_frames=max_frames)
     fig, update = animation_figure(result, title=title)
     anim = FuncAnimation(fig, update, frames=frames.tolist(), blit=False)
     with atomic_path(path, suffix=".gif") as tmp:

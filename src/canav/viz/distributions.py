@@ -2,7 +2,7 @@
 
 :func:`trajectories_figure` draws, paper style (obstacles black, safety area grey, goal red), the
 planned path and the true and odometric trajectories of one run per approach — the run with the
-median final error. :func:`distributions_figure` shows the final-error distribution (box + strip)
+median final error (each panel is :func:`canav.viz.run_figure.draw_run`). :func:`distributions_figure` shows the final-error distribution (box + strip)
 and the collision counts of every approach. matplotlib object API only (headless, Agg).
 """
 from __future__ import annotations
@@ -22,73 +22,10 @@ COLOURS = {"behring": "tab:red", "behring+umbmark": "tab:orange", "oliveira": "t
            "oliveira+umbmark": "tab:green"}
 
 
-def traj_array(result, name: str) -> np.ndarray:
-    """Column ``name`` of a run's trajectory (``t, x, y, theta, ox, oy, otheta, contact``)."""
-    tr = getattr(result, "trajectory", result)
-    names = (name,) + _ALIASES.get(name, ())
-    for n in names:
-        if isinstance(tr, Mapping):
-            if n in tr:
-                return np.asarray(tr[n])
-        elif hasattr(tr, n):
-            return np.asarray(getattr(tr, n))
-    raise KeyError(f"trajectory has no column {name!r}")
-
-
-_ALIASES = {"ox": ("odom_x",), "oy": ("odom_y",), "otheta": ("odom_theta",),
-            "odom_x": ("ox",), "odom_y": ("oy",), "odom_theta": ("otheta",)}
-
-
-def _grid_and_plan(result):
-    grid = getattr(result, "grid", None)
-    plan = getattr(result, "plan", None)
-    if grid is None and plan is not None:
-        grid = getattr(plan, "grid", None)
-    return grid, plan
-
-
-def _enlarged(plan):
-    fields = getattr(plan, "fields", None) if plan is not None else None
-    if isinstance(fields, Mapping) and "enlarged" in fields:
-        return fields["enlarged"]
-    return None
-
-
-def _plan_cells(plan):
-    if plan is None:
-        return None
-    cells = getattr(plan, "cells", None)
-    return list(cells) if cells is not None else None
-
-
-def draw_run(ax, result, *, title: str | None = None, legend: bool = True) -> None:
-    """One run on ``ax``: grid, planned path (red), true trajectory (black) and odometry (dashed)."""
-    from canav.viz.grid_figure import draw_grid, draw_path
-
-    grid, plan = _grid_and_plan(result)
-    if grid is not None:
-        start = getattr(plan, "start", None)
-        goal = getattr(plan, "goal", None)
-        draw_grid(ax, grid, enlarged=_enlarged(plan), start=start, goal=goal)
-        cells = _plan_cells(plan)
-        if cells:
-            draw_path(ax, grid, cells, linewidth=1.5, alpha=0.8)
-    x, y = traj_array(result, "x"), traj_array(result, "y")
-    ox, oy = traj_array(result, "ox"), traj_array(result, "oy")
-    ax.plot(x, y, color="black", linewidth=1.4, label="true", zorder=6)
-    ax.plot(ox, oy, color="tab:blue", linewidth=1.0, linestyle="--", label="odometry", zorder=6)
-    contact = traj_array(result, "contact").astype(bool)
-    if contact.any():
-        ax.plot(x[contact], y[contact], "x", color="magenta", markersize=3, label="contact", zorder=7)
-    ax.plot([x[-1]], [y[-1]], "o", color="black", markersize=4, zorder=7)
-    if title:
-        ax.set_title(title, fontsize=9)
-    if legend:
-        ax.legend(loc="lower left", fontsize=7, framealpha=0.8)
-
-
 def trajectories_figure(reps: Mapping[str, tuple[int, Any]]) -> Figure:
     """A 2 × 2 figure (one panel per approach) of ``{approach: (run index, RunResult)}``."""
+    from canav.viz.run_figure import draw_run
+
     names = [a for a in APPROACHES if a in reps] + [a for a in reps if a not in APPROACHES]
     n = max(1, len(names))
     cols = 2 if n > 1 else 1
@@ -97,13 +34,11 @@ def trajectories_figure(reps: Mapping[str, tuple[int, Any]]) -> Figure:
     for k, a in enumerate(names):
         ax = fig.add_subplot(rows, cols, k + 1)
         idx, result = reps[a]
-        m = getattr(result, "metrics", {}) or {}
-        err = m.get("final_error_m", float("nan"))
-        coll = m.get("collisions", "?")
-        ok = "reached" if m.get("reached") else "not reached"
-        draw_run(ax, result, legend=(k == 0),
-                 title=f"{a} (run {idx}, median error): {100 * err:.2f} cm, "
-                       f"{coll} collisions, {ok}")
+        m = result.metrics
+        ok = "reached" if m["reached"] else "not reached"
+        draw_run(ax, result, legend=(k == len(names) - 1),
+                 title=f"{a} (run {idx}, median error): {100 * m['final_error_m']:.2f} cm, "
+                       f"{m['collisions']} collisions, {ok}")
     fig.tight_layout()
     return fig
 
