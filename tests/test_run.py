@@ -122,14 +122,16 @@ def test_clearance_by_hand():
 # --- CLI --------------------------------------------------------------------------------------
 
 def test_cli_run_json_and_figure(cli, tmp_path):
-    fig = tmp_path / "run.png"
+    fig, gif = tmp_path / "run.png", tmp_path / "run.gif"
     code, out, err = cli("run", "paper-9x18", "--model", "oliveira", "--robot", "ideal", "--noise", "0",
-                         "--seed", "4", "--figure", fig, "--json")
+                         "--seed", "4", "--figure", fig, "--animation", gif, "--json")
     assert code == 0, err
     m = json.loads(out)
     assert set(m) == set(METRIC_KEYS) and m["reached"]
     with Image.open(fig) as im:
         assert im.format == "PNG"
+    with Image.open(gif) as im:
+        assert im.format == "GIF" and im.n_frames > 10
 
 
 def test_cli_run_table(cli):

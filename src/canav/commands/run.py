@@ -34,9 +34,11 @@ def metrics_table(rows: dict, title: str | None = None):
 @click.option("--cell-size", type=float, help="Planning cell side in metres.")
 @click.option("--max-time", "max_time_s", type=float, help="Simulated-time limit in seconds.")
 @click.option("--figure", type=click.Path(dir_okay=False), help="Write the paper-style trajectory figure (PNG).")
+@click.option("--animation", type=click.Path(dir_okay=False),
+              help="Write an animated GIF of the run (robot disc, heading, odometry ghost, trail).")
 @click.option("--json", "as_json", is_flag=True, help="Print the metrics as JSON.")
 def command(scenario, model, robot, robot_set, calibration, seed, noise, replan_every, enlarge, cell_size, max_time_s,
-            figure, as_json):
+            figure, animation, as_json):
     """Plan and execute one run of SCENARIO and print its metrics."""
     from rich.console import Console
 
@@ -53,11 +55,15 @@ def command(scenario, model, robot, robot_set, calibration, seed, noise, replan_
         from canav.viz.grid_figure import save_figure
         from canav.viz.run_figure import run_figure
         save_figure(run_figure(r), figure)
+    if animation:
+        from canav.viz.animation import save_animation
+        save_animation(r, animation, title=f"{r.scenario.name} · {r.model} · robot {r.robot.name}")
     if as_json:
         echo_json(r.metrics)
         return 0
     click.echo(f"{r.scenario.name} · {r.model} · robot {r.robot.name} · seed {seed}")
     Console().print(metrics_table(r.metrics))
-    if figure:
-        click.echo(f"figure: {figure}")
+    for what, path in (("figure", figure), ("animation", animation)):
+        if path:
+            click.echo(f"{what}: {path}")
     return 0
