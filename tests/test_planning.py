@@ -173,3 +173,26 @@ def test_oliveira_without_heading_keeping_takes_the_euclidean_route():
     assert oliveira.headings == behring.headings
     with pytest.raises(InputError, match="keep_heading"):
         PlannerConfig(keep_heading="yes")
+
+
+def test_enlarge_border_lines_the_walls_with_safety_area():
+    # on the paper map the only passage under the middle wall is the bottom border row
+    with pytest.raises(UnreachableGoalError):
+        canav.plan("paper-9x18", config=PlannerConfig(enlarge_border=True))
+    g = GridMap(np.zeros((4, 5), bool))
+    p = plan(g, start=(1, 1), goal=(3, 2), config=PlannerConfig(enlarge_border=True), enlarge=1)
+    enlarged = p.fields["enlarged"]
+    assert enlarged[0].all() and enlarged[-1].all() and enlarged[:, 0].all() and enlarged[:, -1].all()
+    assert not enlarged[1:3, 1:4].any()
+    assert p.fields["obstacle_value"][0, 2] == 1 and p.fields["obstacle_value"][1, 2] == 0
+
+
+def test_margin_scenario_has_the_paper_routes_one_cell_off_the_wall():
+    s = canav.load_scenario("paper-9x18-margin")
+    assert s.grid.shape == (11, 20) and s.planner.enlarge_border
+    for model in ("behring", "oliveira"):
+        a = canav.plan("paper-9x18", model=model)
+        b = canav.plan(s, model=model)
+        assert b.headings == a.headings and b.length_m == pytest.approx(a.length_m)
+        assert [(c.ix - 1, c.iy - 1) for c in b.cells] == [tuple(c) for c in a.cells]
+        assert all(1 <= c.ix <= 18 and 1 <= c.iy <= 9 for c in b.cells)

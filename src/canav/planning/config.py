@@ -29,6 +29,10 @@ class PlannerConfig:
     keep_heading : bool
         Oliveira: among equal-cost cells prefer the move that keeps the current heading before
         the Euclidean tie-break (SPEC §4.5 **[choice]**; False: the Euclidean rule alone, as Behring).
+    enlarge_border : bool
+        Treat the map border as a real obstacle for the enlargement and the obstacle proximity, so
+        the safety area also lines the walls (an extension; the papers enlarge real obstacles
+        only, and SPEC §9's map needs its border rows, so the default is False).
     """
 
     model: str = "behring"
@@ -37,6 +41,7 @@ class PlannerConfig:
     proximity: str = "chebyshev"
     replan_every: int = 5
     keep_heading: bool = True
+    enlarge_border: bool = False
 
     def __post_init__(self):
         check_choice(self.model, MODELS, "model")
@@ -44,8 +49,9 @@ class PlannerConfig:
         check_choice(self.proximity, PROXIMITY_METRICS, "proximity")
         check_count(self.enlarge, "enlarge")
         check_count(self.replan_every, "replan_every")
-        if not isinstance(self.keep_heading, bool):
-            raise InputError(f"keep_heading: expected true or false, got {self.keep_heading!r}")
+        for name in ("keep_heading", "enlarge_border"):
+            if not isinstance(getattr(self, name), bool):
+                raise InputError(f"{name}: expected true or false, got {getattr(self, name)!r}")
 
     def with_(self, **changes) -> "PlannerConfig":
         """A copy with some fields changed (``None`` values are ignored)."""

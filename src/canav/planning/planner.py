@@ -108,7 +108,7 @@ class Planner:
         for c in keep[1:]:
             check_endpoint(grid, c, "start")
         cfg = self.config
-        value = ca.enlarge(grid.obstacles, steps=cfg.enlarge, keep=keep)
+        value = _with_border(ca.enlarge, grid.obstacles, cfg.enlarge_border, steps=cfg.enlarge, keep=keep)
         passable = value == 0
         dist, steps = ca.goal_distance(passable, self.goal, neighbourhood=cfg.neighbourhood, return_steps=True)
         self.fields = {"obstacle_value": value, "enlarged": (value > 0) & ~grid.obstacles, "distance": dist}
@@ -127,7 +127,8 @@ class Planner:
             cost[inside] = self.big + to_free[inside]
             self.cost = cost
             self.fields["distance_to_free"] = to_free
-            self.fields["proximity"] = ca.obstacle_proximity(grid.obstacles, metric=cfg.proximity)
+            self.fields["proximity"] = _with_border(ca.obstacle_proximity, grid.obstacles,
+                                                    cfg.enlarge_border, metric=cfg.proximity)
         self.fields["cost"] = self.cost
 
     def plan(self, start, heading: int | None = None) -> Plan:
@@ -157,6 +158,17 @@ class Planner:
         """The grid cell containing world point (x, y), clamped into the map (odometry can stray outside)."""
         c = self.grid.world_to_cell(x, y)
         return Cell(min(max(c.ix, 0), self.grid.nx - 1), min(max(c.iy, 0), self.grid.ny - 1))
+
+
+def _with_border(automaton, obstacles: np.ndarray, border: bool, *, keep=(), **kwargs) -> np.ndarray:
+    """``automaton(obstacles, ...)``; with ``border`` the map is first ringed with one row and column
+    of real obstacle on every side (the arena wall), and the result cropped back."""
+    if not border:
+        return automaton(obstacles, keep=keep, **kwargs) if keep else automaton(obstacles, **kwargs)
+    ringed = np.pad(obstacles, 1, constant_values=True)
+    if keep:
+        kwargs["keep"] = [(c[0] + 1, c[1] + 1) for c in keep]
+    return automaton(ringed, **kwargs)[1:-1, 1:-1]
 
 
 def check_endpoint(grid: GridMap, cell: Cell, name: str) -> None:
