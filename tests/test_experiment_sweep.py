@@ -52,6 +52,7 @@ def test_example_file_parses():
     ("[grid]\ncell_size = [0.07, -1]\n", r"\[grid\].cell_size"),
     ("[grid]\nreplan_every = [0]\n", r"\[grid\].replan_every"),
     ("[grid]\nkeep_heading = [1]\n", r"\[grid\].keep_heading"),
+    ("[grid]\nenlarge_border = ['yes']\n", r"\[grid\].enlarge_border"),
     ("runs = 0\n[grid]\nmodel = 'behring'\n", "runs"),
     ("[grid\n", "not valid TOML"),
 ])

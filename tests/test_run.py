@@ -203,3 +203,11 @@ def test_compiled_clearance_equals_the_readable_one(seed):
     for wall in (-1.0, 0.0, 0.0035):
         readable = max(0.0, M.obstacle_distance(g, x, y, wall=wall).min() - 0.035)
         assert M.min_clearance(g, x, y, 0.035, wall=wall) == pytest.approx(readable, abs=1e-12)
+
+
+def test_enlarge_border_override_reaches_the_planner():
+    r = run("paper-9x18-margin", robot="ideal", noise=0, enlarge_border=False)
+    assert r.plan.fields["enlarged"][0].sum() < 18  # the wall no longer has a safety area
+    r = run("paper-9x18-margin", robot="ideal", noise=0)
+    assert r.plan.fields["enlarged"][0].sum() == 19 and r.metrics["reached"]
+    assert r.metrics["min_clearance_m"] > 0.03

@@ -43,7 +43,8 @@ DEFAULT_RUNS = 1000
 DEFAULT_SPREAD = 0.005
 
 #: settings a job may override in canav.run (cell size, planner, noise)
-RUN_OVERRIDES = ("cell_size", "enlarge", "replan_every", "neighbourhood", "proximity", "keep_heading")
+RUN_OVERRIDES = ("cell_size", "enlarge", "replan_every", "neighbourhood", "proximity", "keep_heading",
+                 "enlarge_border")
 
 
 

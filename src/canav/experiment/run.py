@@ -123,7 +123,7 @@ def resolve_robot(robot, scenario: Scenario, calibration=None, noise=None):
 def run(scenario, model: str | None = "behring", robot=None, calibration=None, seed=0, *,
         cell_size: float | None = None, enlarge: int | None = None, replan_every: int | None = None,
         noise: float | None = None, neighbourhood: str | None = None, proximity: str | None = None,
-        keep_heading: bool | None = None,
+        keep_heading: bool | None = None, enlarge_border: bool | None = None,
         max_time_s: float | None = None, stuck_time_s: float | None = None,
         border_margin: float | None = None, record: bool = True,
         engine: str = "fast", planner: Planner | None = None) -> RunResult:
@@ -142,7 +142,7 @@ def run(scenario, model: str | None = "behring", robot=None, calibration=None, s
         Corrected wheel diameters and wheelbase the controller and odometry use.
     seed : int or numpy.random.Generator
         Slip noise seed; the same seed gives the same run, bit for bit.
-    cell_size, enlarge, replan_every, noise, neighbourhood, proximity, keep_heading : optional
+    cell_size, enlarge, replan_every, noise, neighbourhood, proximity, keep_heading, enlarge_border : optional
         Overrides of the scenario's settings (``noise`` is the wheel-slip amplitude; 0 = off).
     max_time_s, stuck_time_s : float, optional
         Simulated-time limit of the run and the blocked-in-contact limit.
@@ -165,7 +165,8 @@ def run(scenario, model: str | None = "behring", robot=None, calibration=None, s
 
     s = with_cell_size(load_scenario(scenario, cell_size=cell_size), cell_size)
     cfg = s.planner.with_(model=model, enlarge=enlarge, replan_every=replan_every,
-                          neighbourhood=neighbourhood, proximity=proximity, keep_heading=keep_heading)
+                          neighbourhood=neighbourhood, proximity=proximity, keep_heading=keep_heading,
+                          enlarge_border=enlarge_border)
     rob = resolve_robot(robot, s, calibration, noise)
     limits = {"max_time_s": s.run.get("max_time_s", 600.0), "stuck_time_s": s.run.get("stuck_time_s", 5.0)}
     if max_time_s is not None:

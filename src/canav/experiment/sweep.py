@@ -15,7 +15,7 @@ A sweep file (TOML)::
 
 Grid keys (:data:`GRID_KEYS`): ``scenario``, ``model``, ``calibration``, ``robot``,
 ``robot_spread``, ``noise``, ``cell_size``, ``enlarge``, ``replan_every``, ``neighbourhood``,
-``proximity``, ``keep_heading``, ``umbmark_side``, ``umbmark_runs``. Unknown keys, an empty list or an empty grid
+``proximity``, ``keep_heading``, ``enlarge_border``, ``umbmark_side``, ``umbmark_runs``. Unknown keys, an empty list or an empty grid
 are :class:`~canav.errors.InputError` naming the file and key.
 
 Run ``i`` of every grid point uses the same robot draw, calibration seed and slip seed (common
@@ -55,6 +55,7 @@ GRID_DEFAULTS: dict[str, Any] = {
     "neighbourhood": None,
     "proximity": None,
     "keep_heading": None,
+    "enlarge_border": None,
     "umbmark_side": 0.5,
     "umbmark_runs": 5,
 }
@@ -69,9 +70,9 @@ def _check_value(key: str, v: Any, where: str) -> Any:
     elif key == "model":
         if v not in ("behring", "oliveira"):
             raise InputError(f"{where}: [grid].model: expected 'behring' or 'oliveira', got {v!r}")
-    elif key == "keep_heading":
+    elif key in ("keep_heading", "enlarge_border"):
         if not isinstance(v, bool):
-            raise InputError(f"{where}: [grid].keep_heading: expected true/false, got {v!r}")
+            raise InputError(f"{where}: [grid].{key}: expected true/false, got {v!r}")
     elif key == "calibration":
         if isinstance(v, str) and v.lower() in ("umbmark", "none", "off", "on"):
             v = v.lower() in ("umbmark", "on")
