@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import click
 
-from canav.commands.common import echo_json, model_option, parse_settings, robot_set_option
+from canav.commands.common import echo_json, model_option, parse_cell_option, parse_settings, robot_set_option
 
 
 def metrics_table(rows: dict, title: str | None = None):
@@ -23,6 +23,9 @@ def metrics_table(rows: dict, title: str | None = None):
 @click.command("run")
 @click.argument("scenario")
 @model_option
+@click.option("--start", help="Start cell IX,IY (default: the scenario's; needed for a bare map).")
+@click.option("--goal", help="Goal cell IX,IY (default: the scenario's; needed for a bare map).")
+@click.option("--heading", help="Start heading: 0..7 or E, NE, N, NW, W, SW, S, SE.")
 @click.option("--robot", "robot", metavar="PRESET_OR_FILE",
               help="Robot preset (ideal, epuck-webots, epuck-real) or robot TOML (default: the scenario's).")
 @robot_set_option
@@ -37,18 +40,26 @@ def metrics_table(rows: dict, title: str | None = None):
 @click.option("--animation", type=click.Path(dir_okay=False),
               help="Write an animated GIF of the run (robot disc, heading, odometry ghost, trail).")
 @click.option("--json", "as_json", is_flag=True, help="Print the metrics as JSON.")
-def command(scenario, model, robot, robot_set, calibration, seed, noise, replan_every, enlarge, cell_size, max_time_s,
+def command(scenario, model, start, goal, heading, robot, robot_set, calibration, seed, noise, replan_every, enlarge, cell_size, max_time_s,
             figure, animation, as_json):
-    """Plan and execute one run of SCENARIO and print its metrics."""
+    """Plan and execute one run of SCENARIO and print its metrics.
+
+    SCENARIO is a built-in scenario, a scenario TOML, a text map or a ROS map_server YAML (give
+    --start and --goal for a map without S and G).
+    """
     from rich.console import Console
 
     from canav.experiment.run import resolve_robot, run
     from canav.experiment.scenario import load_scenario
 
     settings = parse_settings(robot_set)
+    if start or goal or heading or settings:
+        from canav.grid import parse_heading
+        scenario = load_scenario(scenario, cell_size=cell_size, start=parse_cell_option(start, "--start"),
+                                 goal=parse_cell_option(goal, "--goal"),
+                                 heading=None if heading is None else parse_heading(heading, "--heading"))
     if settings:
-        s = load_scenario(scenario, cell_size=cell_size)
-        scenario, robot = s, resolve_robot(robot, s).with_(**settings)
+        robot = resolve_robot(robot, scenario).with_(**settings)
     r = run(scenario, model=model, robot=robot, calibration=calibration, seed=seed, noise=noise,
             replan_every=replan_every, enlarge=enlarge, cell_size=cell_size, max_time_s=max_time_s)
     if figure:
