@@ -215,11 +215,11 @@ def test_enlarge_border_override_reaches_the_planner():
 
 def test_cli_run_on_a_bare_map_with_start_and_goal(cli, tmp_path):
     m = tmp_path / "room.txt"
-    m.write_text("........\n..#.....\n..#.....\n........\n")
+    m.write_text("..........\n..........\n....#.....\n....#.....\n..........\n..........\n")
     code, _, err = cli("run", m)
     assert code == 2 and "no start cell" in err
-    code, out, err = cli("run", m, "--start", "0,0", "--goal", "7,3", "--heading", "N",
-                         "--robot", "ideal", "--noise", "0", "--enlarge", "0", "--json")
+    code, out, err = cli("run", m, "--start", "1,1", "--goal", "8,4", "--heading", "N",
+                         "--robot", "ideal", "--noise", "0", "--json")
     assert code == 0, err
     assert json.loads(out)["reached"]
 
@@ -231,4 +231,5 @@ def test_run_on_the_turtlebot3_map():
         pytest.skip("../shared/maps is not beside this checkout")
     s = canav.load_scenario(yaml, cell_size=0.07, start=(115, 135), goal=(170, 149))
     m = run(s, robot="ideal", noise=0).metrics
-    assert m["reached"] and m["collisions"] == 0 and m["final_error_m"] < 0.01
+    # 55 moves, 4.4 m: the encoders' quantisation of each turn (< 0.15 degrees) adds up
+    assert m["reached"] and m["collisions"] == 0 and m["final_error_m"] < 0.03
