@@ -50,5 +50,6 @@ robot_set_option = click.option(
          "(true_/believed_ + d_left, d_right, wheelbase, steps_per_rev, body_radius; slip; cruise, "
          "slow, slowdown_steps, control_dt, max_speed). Repeatable.")
 
-model_option = click.option("--model", type=click.Choice(["behring", "oliveira"]), default=None,
-                            help="Planner model (default: the scenario's, else behring).")
+model_option = click.option("--model", type=click.Choice(["behring", "oliveira", "heading"]), default=None,
+                            help="Planner model (default: the scenario's, else behring); heading = "
+                                 "Behring with a cost per 45° turn (extension).")

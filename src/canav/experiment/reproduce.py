@@ -33,6 +33,7 @@ from canav.experiment import montecarlo as mc
 from canav.experiment import stats
 from canav.experiment.run import METRIC_KEYS
 from canav.io import atomic_write_bytes, atomic_write_text
+from canav.planning.config import MODELS
 
 APPROACHES = stats.APPROACHES
 
@@ -44,7 +45,7 @@ DEFAULT_SPREAD = 0.005
 
 #: settings a job may override in canav.run (cell size, planner, noise)
 RUN_OVERRIDES = ("cell_size", "enlarge", "replan_every", "neighbourhood", "proximity", "keep_heading",
-                 "enlarge_border")
+                 "enlarge_border", "turn_cost")
 
 
 
@@ -52,9 +53,8 @@ def parse_approach(approach: str) -> tuple[str, bool]:
     """``"oliveira+umbmark"`` -> ``("oliveira", True)``; :class:`InputError` for anything else."""
     text = str(approach).strip().lower()
     model, _, cal = text.partition("+")
-    if model not in ("behring", "oliveira") or cal not in ("", "umbmark"):
-        raise InputError(f"approach {approach!r}: expected behring or oliveira, optionally "
-                         f"+umbmark")
+    if model not in MODELS or cal not in ("", "umbmark"):
+        raise InputError(f"approach {approach!r}: expected {', '.join(MODELS)}, optionally +umbmark")
     return model, cal == "umbmark"
 
 

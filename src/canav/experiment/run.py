@@ -1,6 +1,6 @@
 """A navigation run: plan, execute on the simulated e-puck, re-plan (Oliveira), measure (SPEC §3.4, §4.4, §8).
 
-Behring plans once; each move is *rotate on the spot by the difference of commanded headings*,
+Behring (and the ``heading`` extension) plans once; each move is *rotate on the spot by the difference of commanded headings*,
 then *drive one cell* (√2 cells diagonally); the robot never looks at its odometric heading.
 Oliveira executes ``replan_every`` moves, then takes its cell (the cell containing the odometry
 position, clamped into the map) and heading (odometry θ snapped to the nearest of the 8) and plans
@@ -123,7 +123,7 @@ def resolve_robot(robot, scenario: Scenario, calibration=None, noise=None):
 def run(scenario, model: str | None = "behring", robot=None, calibration=None, seed=0, *,
         cell_size: float | None = None, enlarge: int | None = None, replan_every: int | None = None,
         noise: float | None = None, neighbourhood: str | None = None, proximity: str | None = None,
-        keep_heading: bool | None = None, enlarge_border: bool | None = None,
+        keep_heading: bool | None = None, enlarge_border: bool | None = None, turn_cost: int | None = None,
         max_time_s: float | None = None, stuck_time_s: float | None = None,
         border_margin: float | None = None, record: bool = True,
         engine: str = "fast", planner: Planner | None = None) -> RunResult:
@@ -133,7 +133,7 @@ def run(scenario, model: str | None = "behring", robot=None, calibration=None, s
     ----------
     scenario : Scenario or str
         A scenario or its name / path.
-    model : {"behring", "oliveira"}, optional
+    model : {"behring", "oliveira", "heading"}, optional
         Planner model (``None``: the scenario's).
     robot : str, Robot or None
         Preset name (``ideal``, ``epuck-webots``, ``epuck-real``), robot TOML, or a Robot;
@@ -142,7 +142,7 @@ def run(scenario, model: str | None = "behring", robot=None, calibration=None, s
         Corrected wheel diameters and wheelbase the controller and odometry use.
     seed : int or numpy.random.Generator
         Slip noise seed; the same seed gives the same run, bit for bit.
-    cell_size, enlarge, replan_every, noise, neighbourhood, proximity, keep_heading, enlarge_border : optional
+    cell_size, enlarge, replan_every, noise, neighbourhood, proximity, keep_heading, enlarge_border, turn_cost : optional
         Overrides of the scenario's settings (``noise`` is the wheel-slip amplitude; 0 = off).
     max_time_s, stuck_time_s : float, optional
         Simulated-time limit of the run and the blocked-in-contact limit.
@@ -166,7 +166,7 @@ def run(scenario, model: str | None = "behring", robot=None, calibration=None, s
     s = with_cell_size(load_scenario(scenario, cell_size=cell_size), cell_size)
     cfg = s.planner.with_(model=model, enlarge=enlarge, replan_every=replan_every,
                           neighbourhood=neighbourhood, proximity=proximity, keep_heading=keep_heading,
-                          enlarge_border=enlarge_border)
+                          enlarge_border=enlarge_border, turn_cost=turn_cost)
     rob = resolve_robot(robot, s, calibration, noise)
     limits = {"max_time_s": s.run.get("max_time_s", 600.0), "stuck_time_s": s.run.get("stuck_time_s", 5.0)}
     if max_time_s is not None:
@@ -189,7 +189,7 @@ def run(scenario, model: str | None = "behring", robot=None, calibration=None, s
     outcome = "done"
     state = None
     replans = 0
-    if cfg.model == "behring" or cfg.replan_every == 0:
+    if cfg.model != "oliveira" or cfg.replan_every == 0:
         ex = execute(rob, world, move_primitives(first.headings, s.heading, grid.cell_size), start,
                      rng=rng, **limits, engine=engine)
         segments.append(ex.trajectory)

@@ -15,7 +15,7 @@ A sweep file (TOML)::
 
 Grid keys (:data:`GRID_KEYS`): ``scenario``, ``model``, ``calibration``, ``robot``,
 ``robot_spread``, ``noise``, ``cell_size``, ``enlarge``, ``replan_every``, ``neighbourhood``,
-``proximity``, ``keep_heading``, ``enlarge_border``, ``umbmark_side``, ``umbmark_runs``. Unknown keys, an empty list or an empty grid
+``proximity``, ``keep_heading``, ``enlarge_border``, ``turn_cost``, ``umbmark_side``, ``umbmark_runs``. Unknown keys, an empty list or an empty grid
 are :class:`~canav.errors.InputError` naming the file and key.
 
 Run ``i`` of every grid point uses the same robot draw, calibration seed and slip seed (common
@@ -32,12 +32,13 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from canav.io import atomic_write_text
 from canav.errors import InputError
 from canav.experiment import montecarlo as mc
 from canav.experiment import stats
 from canav.experiment.reproduce import (DEFAULT_SPREAD, RUN_OVERRIDES, _json_safe, job_params,
                                         navigation_job, write_table)
+from canav.io import atomic_write_text
+from canav.planning.config import MODELS
 
 TOP_KEYS = ("name", "description", "runs", "seed", "grid")
 
@@ -56,6 +57,7 @@ GRID_DEFAULTS: dict[str, Any] = {
     "proximity": None,
     "keep_heading": None,
     "enlarge_border": None,
+    "turn_cost": None,
     "umbmark_side": 0.5,
     "umbmark_runs": 5,
 }
@@ -68,8 +70,8 @@ def _check_value(key: str, v: Any, where: str) -> Any:
         if not isinstance(v, str) or not v:
             raise bad
     elif key == "model":
-        if v not in ("behring", "oliveira"):
-            raise InputError(f"{where}: [grid].model: expected 'behring' or 'oliveira', got {v!r}")
+        if v not in MODELS:
+            raise InputError(f"{where}: [grid].model: expected one of {', '.join(MODELS)}, got {v!r}")
     elif key in ("keep_heading", "enlarge_border"):
         if not isinstance(v, bool):
             raise InputError(f"{where}: [grid].{key}: expected true/false, got {v!r}")
@@ -78,8 +80,8 @@ def _check_value(key: str, v: Any, where: str) -> Any:
             v = v.lower() in ("umbmark", "on")
         if not isinstance(v, bool):
             raise InputError(f"{where}: [grid].calibration: expected true/false, got {v!r}")
-    elif key in ("enlarge", "replan_every", "umbmark_runs"):
-        if isinstance(v, bool) or not isinstance(v, int) or v < (0 if key == "enlarge" else 1):
+    elif key in ("enlarge", "replan_every", "umbmark_runs", "turn_cost"):
+        if isinstance(v, bool) or not isinstance(v, int) or v < (0 if key in ("enlarge", "turn_cost") else 1):
             raise bad
     else:  # floats
         if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v < 0:

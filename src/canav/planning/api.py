@@ -15,7 +15,7 @@ def plan(scenario_or_grid, model: str | None = None, start=None, heading=None, *
     ----------
     scenario_or_grid : Scenario, GridMap, or str
         A scenario (or its name / file path), or a bare grid (then ``start`` and ``goal`` are needed).
-    model : {"behring", "oliveira"}, optional
+    model : {"behring", "oliveira", "heading"}, optional
         Overrides the scenario's planner model (default ``"behring"``).
     start, goal : Cell or (ix, iy), optional
         Override the scenario's start / goal.

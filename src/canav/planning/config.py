@@ -5,7 +5,7 @@ from dataclasses import asdict, dataclass, replace
 
 from canav.errors import InputError
 
-MODELS = ("behring", "oliveira")
+MODELS = ("behring", "oliveira", "heading")
 NEIGHBOURHOODS = ("moore", "von_neumann")
 PROXIMITY_METRICS = ("chebyshev", "manhattan")
 
@@ -16,8 +16,10 @@ class PlannerConfig:
 
     Parameters
     ----------
-    model : {"behring", "oliveira"}
+    model : {"behring", "oliveira", "heading"}
         Behring et al. (2000): plan once. Oliveira et al. (2015): three diffusions, re-plan.
+        ``"heading"`` (extension, SPEC §4.5): Behring with the heading-augmented goal distance,
+        which charges ``turn_cost`` per 45° of rotation and so minimises moves plus turns; plans once.
     enlarge : int
         Safety-area growth steps k (obstacle value of a real obstacle is k + 1).
     neighbourhood : {"moore", "von_neumann"}
@@ -29,6 +31,8 @@ class PlannerConfig:
     keep_heading : bool
         Oliveira: among equal-cost cells prefer the move that keeps the current heading before
         the Euclidean tie-break (SPEC §4.5 **[choice]**; False: the Euclidean rule alone, as Behring).
+    turn_cost : int
+        ``"heading"`` model: cost of one 45° rotation, in moves.
     enlarge_border : bool
         Treat the map border as a real obstacle for the enlargement and the obstacle proximity, so
         the safety area also lines the walls (an extension; the papers enlarge real obstacles
@@ -41,6 +45,7 @@ class PlannerConfig:
     proximity: str = "chebyshev"
     replan_every: int = 5
     keep_heading: bool = True
+    turn_cost: int = 1
     enlarge_border: bool = False
 
     def __post_init__(self):
@@ -49,6 +54,7 @@ class PlannerConfig:
         check_choice(self.proximity, PROXIMITY_METRICS, "proximity")
         check_count(self.enlarge, "enlarge")
         check_count(self.replan_every, "replan_every")
+        check_count(self.turn_cost, "turn_cost")
         for name in ("keep_heading", "enlarge_border"):
             if not isinstance(getattr(self, name), bool):
                 raise InputError(f"{name}: expected true or false, got {getattr(self, name)!r}")

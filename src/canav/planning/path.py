@@ -81,6 +81,47 @@ def descend(cost: np.ndarray, start: Cell, goal: Cell, *, heading: int | None = 
     return moves
 
 
+def descend_heading(field: np.ndarray, start: Cell, goal: Cell, heading: int, *,
+                    headings=MOORE_HEADINGS, turn_cost: int = 1) -> list[int]:
+    """Headings of the moves that descend the heading-augmented field ``field[k, iy, ix]``.
+
+    From cell ``c`` facing ``h`` the move ``m`` is taken that achieves the field's value,
+    ``field[h, c] == 1 + turn_cost * turns(h, m) + field[m, c + step(m)]``; ties go to the cell
+    nearest the goal, then to the smaller rotation, then to the lowest heading index.
+
+    Examples
+    --------
+    >>> from canav.ca import heading_distance
+    >>> f = heading_distance(np.ones((3, 5), bool), (4, 2))
+    >>> descend_heading(f, Cell(0, 0), Cell(4, 2), 0)   # facing east: one turn, not two
+    [0, 0, 1, 1]
+    """
+    from canav.ca.heading import turns_between
+
+    _, ny, nx = field.shape
+    gx, gy = goal
+    x, y, h = start[0], start[1], heading
+    if field[h, y, x] < 0:
+        raise UnreachableGoalError(f"the goal cell ({gx}, {gy}) is unreachable from cell ({x}, {y})")
+    moves: list[int] = []
+    while (x, y) != (gx, gy):
+        best_key, best_k = None, None
+        for k in headings:
+            dx, dy = HEADING_STEPS[k]
+            cx, cy = x + dx, y + dy
+            if not (0 <= cx < nx and 0 <= cy < ny) or field[k, cy, cx] < 0:
+                continue
+            t = turns_between(h, k)
+            cost = 1 + turn_cost * t + int(field[k, cy, cx])
+            key = (cost, (gx - cx) ** 2 + (gy - cy) ** 2, t, k)
+            if best_key is None or key < best_key:
+                best_key, best_k = key, k
+        moves.append(best_k)
+        dx, dy = HEADING_STEPS[best_k]
+        x, y, h = x + dx, y + dy, best_k
+    return moves
+
+
 def cells_of(start: Cell, moves) -> list[Cell]:
     """The cells visited by ``moves`` from ``start`` (start included)."""
     cells = [Cell(*start)]

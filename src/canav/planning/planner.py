@@ -23,7 +23,7 @@ from canav.errors import InputError, UnreachableGoalError
 from canav.grid import Cell, GridMap, as_cell
 from canav.planning.config import PlannerConfig
 from canav.planning.path import (MOORE_HEADINGS, VON_NEUMANN_HEADINGS, cells_of, count_turns,
-                                 descend)
+                                 descend, descend_heading)
 
 
 @dataclass(frozen=True, eq=False)
@@ -114,9 +114,13 @@ class Planner:
         self.fields = {"obstacle_value": value, "enlarged": (value > 0) & ~grid.obstacles, "distance": dist}
         self.ca_steps = int(steps)
         self.headings = MOORE_HEADINGS if cfg.neighbourhood == "moore" else VON_NEUMANN_HEADINGS
+        self.big = None
         if cfg.model == "behring":
             self.cost = dist
-            self.big = None
+        elif cfg.model == "heading":
+            self.cost = dist
+            self.fields["heading_distance"] = ca.heading_distance(
+                passable, self.goal, turn_cost=cfg.turn_cost, neighbourhood=cfg.neighbourhood)
         else:
             reached = dist >= 0
             region = ~grid.obstacles & ~reached  # enlarged cells and free cells the wave missed
@@ -142,11 +146,18 @@ class Planner:
             raise UnreachableGoalError(
                 f"the goal cell ({self.goal.ix}, {self.goal.iy}) is unreachable from the start "
                 f"({start.ix}, {start.iy}), {what} the distance wave never reached")
-        moves = descend(
-            self.cost, start, self.goal, heading=heading, headings=self.headings,
-            proximity=self.fields.get("proximity"), proximity_above=self.big,
-            keep_heading=oliveira and self.config.keep_heading,
-        )
+        if self.config.model == "heading":
+            field = self.fields["heading_distance"]
+            h = int(np.argmin(np.where(field[:, start.iy, start.ix] < 0, np.iinfo(np.int64).max,
+                                       field[:, start.iy, start.ix]))) if heading is None else heading
+            moves = descend_heading(field, start, self.goal, h, headings=self.headings,
+                                    turn_cost=self.config.turn_cost)
+        else:
+            moves = descend(
+                self.cost, start, self.goal, heading=heading, headings=self.headings,
+                proximity=self.fields.get("proximity"), proximity_above=self.big,
+                keep_heading=oliveira and self.config.keep_heading,
+            )
         return Plan(
             cells=cells_of(start, moves), headings=moves,
             length_m=route_length(moves, self.grid.cell_size), turns=count_turns(moves),
