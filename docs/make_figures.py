@@ -29,6 +29,7 @@ def main() -> None:
     s = canav.load_scenario("paper-9x18")
     save_figure(plan_figure(s.grid, canav.plan(s, model="behring"), shade=True), IMG / "plan-behring.png")
     save_figure(plan_figure(s.grid, canav.plan(s, model="oliveira")), IMG / "plan-oliveira.png")
+    save_figure(plan_figure(s.grid, canav.plan(s, model="heading")), IMG / "plan-heading.png")
 
     # the simulated e-puck: the calibrated real e-puck's geometry (SPEC §5), slip 0.1, seed 1
     robot = load_robot("epuck-real")
