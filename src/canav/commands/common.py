@@ -44,6 +44,27 @@ def parse_settings(pairs, option: str = "--set") -> dict:
     return out
 
 
+def endpoint_options(command):
+    """``--start``, ``--goal`` and ``--heading`` (needed for a map without ``S`` and ``G``)."""
+    for opt in reversed((
+        click.option("--start", help="Start cell IX,IY (default: the scenario's; needed for a bare map)."),
+        click.option("--goal", help="Goal cell IX,IY (default: the scenario's; needed for a bare map)."),
+        click.option("--heading", help="Start heading: 0..7 or E, NE, N, NW, W, SW, S, SE."),
+    )):
+        command = opt(command)
+    return command
+
+
+def load_with_endpoints(scenario, *, start, goal, heading, cell_size=None):
+    """The scenario with the ``--start``/``--goal``/``--heading`` options applied."""
+    from canav.experiment.scenario import load_scenario
+    from canav.grid import parse_heading
+
+    return load_scenario(scenario, cell_size=cell_size, start=parse_cell_option(start, "--start"),
+                         goal=parse_cell_option(goal, "--goal"),
+                         heading=None if heading is None else parse_heading(heading, "--heading"))
+
+
 robot_set_option = click.option(
     "--set", "robot_set", multiple=True, metavar="KEY=VALUE",
     help="Override a robot setting, e.g. --set true_d_right=0.0405 --set believed_wheelbase=0.052 "

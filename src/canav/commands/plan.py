@@ -3,16 +3,14 @@ from __future__ import annotations
 
 import click
 
-from canav.commands.common import echo_json, model_option, parse_cell_option
+from canav.commands.common import echo_json, endpoint_options, load_with_endpoints, model_option
 from canav.grid import HEADING_NAMES
 
 
 @click.command("plan")
 @click.argument("scenario_or_map")
 @model_option
-@click.option("--start", help="Start cell IX,IY (default: the scenario's).")
-@click.option("--goal", help="Goal cell IX,IY (default: the scenario's).")
-@click.option("--heading", help="Start heading: 0..7 or E, NE, N, NW, W, SW, S, SE.")
+@endpoint_options
 @click.option("--cell-size", type=float, help="Planning cell side in metres (ROS maps are resampled).")
 @click.option("--enlarge", "enlarge", type=int, metavar="K", help="Safety-area growth steps (default 1).")
 @click.option("--neighbourhood", type=click.Choice(["moore", "von_neumann"]), default=None)
@@ -20,18 +18,16 @@ from canav.grid import HEADING_NAMES
 @click.option("--shade", is_flag=True, help="Shade the figure with the goal-distance field.")
 @click.option("--json", "as_json", is_flag=True, help="Print the plan as JSON.")
 def command(scenario_or_map, model, start, goal, heading, cell_size, enlarge, neighbourhood, figure, shade, as_json):
-    """Plan a route with the Behring or Oliveira cellular automaton.
+    """Plan a route with the Behring, Oliveira or heading-augmented cellular automaton.
 
-    SCENARIO_OR_MAP is a built-in scenario (paper-9x18), a scenario TOML, a text map or a ROS
-    map_server YAML.
+    SCENARIO_OR_MAP is a built-in scenario (paper-9x18, paper-9x18-margin), a scenario TOML, a
+    text map or a ROS map_server YAML.
     """
-    from canav.experiment.scenario import load_scenario
     from canav.maps.text import format_grid
     from canav.planning import plan
 
-    s = load_scenario(scenario_or_map, cell_size=cell_size, start=parse_cell_option(start, "--start"),
-                      goal=parse_cell_option(goal, "--goal"))
-    p = plan(s, model=model, heading=heading, enlarge=enlarge, neighbourhood=neighbourhood)
+    s = load_with_endpoints(scenario_or_map, start=start, goal=goal, heading=heading, cell_size=cell_size)
+    p = plan(s, model=model, enlarge=enlarge, neighbourhood=neighbourhood)
     if figure:
         from canav.viz.grid_figure import plan_figure, save_figure
         save_figure(plan_figure(s.grid, p, shade=shade), figure)

@@ -3,7 +3,8 @@ from __future__ import annotations
 
 import click
 
-from canav.commands.common import echo_json, model_option, parse_cell_option, parse_settings, robot_set_option
+from canav.commands.common import (echo_json, endpoint_options, load_with_endpoints, model_option,
+                                   parse_settings, robot_set_option)
 
 
 def metrics_table(rows: dict, title: str | None = None):
@@ -23,9 +24,7 @@ def metrics_table(rows: dict, title: str | None = None):
 @click.command("run")
 @click.argument("scenario")
 @model_option
-@click.option("--start", help="Start cell IX,IY (default: the scenario's; needed for a bare map).")
-@click.option("--goal", help="Goal cell IX,IY (default: the scenario's; needed for a bare map).")
-@click.option("--heading", help="Start heading: 0..7 or E, NE, N, NW, W, SW, S, SE.")
+@endpoint_options
 @click.option("--robot", "robot", metavar="PRESET_OR_FILE",
               help="Robot preset (ideal, epuck-webots, epuck-real) or robot TOML (default: the scenario's).")
 @robot_set_option
@@ -50,14 +49,10 @@ def command(scenario, model, start, goal, heading, robot, robot_set, calibration
     from rich.console import Console
 
     from canav.experiment.run import resolve_robot, run
-    from canav.experiment.scenario import load_scenario
 
     settings = parse_settings(robot_set)
     if start or goal or heading or settings:
-        from canav.grid import parse_heading
-        scenario = load_scenario(scenario, cell_size=cell_size, start=parse_cell_option(start, "--start"),
-                                 goal=parse_cell_option(goal, "--goal"),
-                                 heading=None if heading is None else parse_heading(heading, "--heading"))
+        scenario = load_with_endpoints(scenario, start=start, goal=goal, heading=heading, cell_size=cell_size)
     if settings:
         robot = resolve_robot(robot, scenario).with_(**settings)
     r = run(scenario, model=model, robot=robot, calibration=calibration, seed=seed, noise=noise,
