@@ -17,7 +17,8 @@ import math
 import numpy as np
 from numba import njit
 
-from canav.robot.body import CONTACT_EPS, CONTACT_RELEASE, ENCODER_EPS, NOISE_BLOCK, PENETRATION_TOL, PUSH_PASSES
+from canav.robot.body import (CONTACT_EPS, CONTACT_RELEASE, ENCODER_EPS, NOISE_BLOCK, PENETRATION_TOL,
+                              PUSH_PASSES, arc_step, nearest_geometry)
 
 __all__ = ["run_fast", "warm_up"]
 
@@ -25,76 +26,9 @@ DONE, NEED_NOISE, NEED_ROWS, STUCK, TIMEOUT = 0, 1, 2, 3, 4
 _STATUS = {DONE: "done", STUCK: "stuck", TIMEOUT: "timeout"}
 
 
-@njit(cache=True)
-def _arc_step(x, y, th, ds, dth):
-    h = 0.5 * dth
-    if abs(h) > 1e-4:
-        sinc = math.sin(h) / h
-    else:
-        sinc = 1.0 - h * h / 6.0
-    chord = ds * sinc
-    a = th + h
-    return chord * math.cos(a), chord * math.sin(a), th + dth
-
-
-@njit(cache=True)
-def _nearest(x, y, obs, ox, oy, cell, wall, reach):
-    best = math.inf
-    bnx = 0.0
-    bny = 0.0
-    ny_, nx_ = obs.shape
-    if nx_ == 0:
-        return best, bnx, bny
-    if wall >= 0.0:
-        x0 = ox - wall
-        x1 = ox + nx_ * cell + wall
-        y0 = oy - wall
-        y1 = oy + ny_ * cell + wall
-        d = x - x0
-        if d < best:
-            best, bnx, bny = d, 1.0, 0.0
-        d = x1 - x
-        if d < best:
-            best, bnx, bny = d, -1.0, 0.0
-        d = y - y0
-        if d < best:
-            best, bnx, bny = d, 0.0, 1.0
-        d = y1 - y
-        if d < best:
-            best, bnx, bny = d, 0.0, -1.0
-    cx = int(math.floor((x - ox) / cell))
-    cy = int(math.floor((y - oy) / cell))
-    ix0 = max(cx - reach, 0)
-    ix1 = min(cx + reach, nx_ - 1)
-    iy0 = max(cy - reach, 0)
-    iy1 = min(cy + reach, ny_ - 1)
-    for iy in range(iy0, iy1 + 1):
-        for ix in range(ix0, ix1 + 1):
-            if obs[iy, ix] == 0:
-                continue
-            sx0 = ox + ix * cell
-            sx1 = sx0 + cell
-            sy0 = oy + iy * cell
-            sy1 = sy0 + cell
-            qx = min(max(x, sx0), sx1)
-            qy = min(max(y, sy0), sy1)
-            ddx = x - qx
-            ddy = y - qy
-            if ddx != 0.0 or ddy != 0.0:
-                d = math.sqrt(ddx * ddx + ddy * ddy)
-                if d < best:
-                    best, bnx, bny = d, ddx / d, ddy / d
-            else:
-                d, nxx, nyy = x - sx0, -1.0, 0.0
-                if sx1 - x < d:
-                    d, nxx, nyy = sx1 - x, 1.0, 0.0
-                if y - sy0 < d:
-                    d, nxx, nyy = y - sy0, 0.0, -1.0
-                if sy1 - y < d:
-                    d, nxx, nyy = sy1 - y, 0.0, 1.0
-                if -d < best:
-                    best, bnx, bny = -d, nxx, nyy
-    return best, bnx, bny
+# the scalar geometry is the readable rule of body.py, compiled as it stands
+_arc_step = njit(cache=True)(arc_step)
+_nearest = njit(cache=True)(nearest_geometry)
 
 
 @njit(cache=True)
