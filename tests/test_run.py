@@ -116,7 +116,6 @@ def test_clearance_by_hand():
     np.testing.assert_allclose(M.obstacle_distance(g, x, y, wall=0.01), [0.5, 0.21, 0.11])
     assert M.min_clearance(g, x, y, 0.05) == pytest.approx(0.05)
     assert M.min_clearance(g, x[:1], y[:1], 0.05, wall=-1.0) == pytest.approx(0.45)
-    assert M.path_length(np.array([0, 3.0]), np.array([0, 4.0])) == 5.0
 
 
 # --- CLI --------------------------------------------------------------------------------------

@@ -145,8 +145,3 @@ def _min_distance(x, y, obs, ox, oy, cell, wall, reach):  # pragma: no cover - c
         if d < best:
             best = d
     return max(best, 0.0)
-
-
-def path_length(x, y) -> float:
-    """Length of the polyline through the points."""
-    return float(np.hypot(np.diff(x), np.diff(y)).sum()) if len(x) > 1 else 0.0

@@ -217,12 +217,16 @@ class ReproduceConfig:
         for a in self.approaches:
             parse_approach(a)
 
-    def jobs(self, runs: int) -> list[mc.Job]:
-        """The jobs of runs ``0 .. runs-1`` (key ``run-<index>``)."""
-        return [mc.Job(f"run-{i:06d}", job_params(
-            index=i, seed=self.seed, scenario=self.scenario, robot=self.robot,
+    def job(self, index: int) -> mc.Job:
+        """The job of run ``index`` (key ``run-<index>``)."""
+        return mc.Job(f"run-{index:06d}", job_params(
+            index=index, seed=self.seed, scenario=self.scenario, robot=self.robot,
             robot_spread=self.robot_spread, noise=self.noise, approaches=self.approaches,
-            umbmark_side=self.umbmark_side, umbmark_runs=self.umbmark_runs)) for i in range(runs)]
+            umbmark_side=self.umbmark_side, umbmark_runs=self.umbmark_runs))
+
+    def jobs(self, runs: int) -> list[mc.Job]:
+        """The jobs of runs ``0 .. runs-1``."""
+        return [self.job(i) for i in range(runs)]
 
     def meta(self) -> dict[str, Any]:
         d = asdict(self)
@@ -343,7 +347,7 @@ def write_figures(df, config: ReproduceConfig, outdir: Path, *, animation: bool 
     reps = {}
     for a in [a for a in APPROACHES if a in set(df["approach"])]:
         idx = representative_index(df, a)
-        params = config.jobs(idx + 1)[idx].params
+        params = config.job(idx).params
         reps[a] = (idx, simulate(params, a))
     for name, fig in (("trajectories", trajectories_figure(reps)),
                       ("distributions", distributions_figure(df))):

@@ -126,7 +126,7 @@ def run(scenario, model: str | None = "behring", robot=None, calibration=None, s
         keep_heading: bool | None = None, enlarge_border: bool | None = None, turn_cost: int | None = None,
         max_time_s: float | None = None, stuck_time_s: float | None = None,
         border_margin: float | None = None, record: bool = True,
-        engine: str = "fast", planner: Planner | None = None) -> RunResult:
+        engine: str = "fast") -> RunResult:
     """Plan and execute one navigation run on the simulated e-puck.
 
     Parameters
@@ -152,8 +152,6 @@ def run(scenario, model: str | None = "behring", robot=None, calibration=None, s
         Keep the trajectory (metrics need it; ``False`` only drops it from the result).
     engine : {"fast", "python"}
         Compiled simulator or the per-step Python reference.
-    planner : Planner, optional
-        Pre-computed fields for this scenario and settings (Monte Carlo reuse).
 
     Examples
     --------
@@ -174,8 +172,7 @@ def run(scenario, model: str | None = "behring", robot=None, calibration=None, s
     if stuck_time_s is not None:
         limits["stuck_time_s"] = stuck_time_s
     grid = s.grid
-    if planner is None or planner.config != cfg or planner.grid is not grid:
-        planner = Planner(grid, s.goal, cfg, keep_free=[s.start])
+    planner = Planner(grid, s.goal, cfg, keep_free=[s.start])
     first = planner.plan(s.start, s.heading)
     if border_margin is None:
         border_margin = s.run.get("border_margin", BORDER_MARGIN_CELLS * grid.cell_size)
