@@ -23,7 +23,9 @@ Usage::
     python tools/mutation.py --report --survivors io   # and the live survivors of io.py
 
 Sessions are kept in ``build/mutation/<name>.sqlite``; a rerun continues where it stopped
-(``cosmic-ray exec`` only runs pending mutants).  One worker: the machine is shared.
+(``cosmic-ray exec`` only runs pending mutants).  One worker per session; each module has its own
+tree (``build/mutation/trees/<name>``) and numba cache, so two sessions on different modules can
+run at the same time (``python tools/mutation.py ca_fast & python tools/mutation.py executor``).
 """
 from __future__ import annotations
 
@@ -38,8 +40,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 BUILD = ROOT / "build" / "mutation"
-TREE = BUILD / "tree"
-BASE_CACHE = BUILD / "numba-cache-base"
+TREES = BUILD / "trees"
 EQUIVALENT = ROOT / "tools" / "mutation_equivalent.txt"
 
 # name -> (module file relative to src/canav, test files)
@@ -68,7 +69,13 @@ MODULES: dict[str, tuple[str, list[str]]] = {
     "body": ("robot/body.py", ["tests/test_robot_physics.py", "tests/test_robot_kernel.py",
                                "tests/test_robot_exact.py"]),
     "metrics": ("navigation/metrics.py", ["tests/test_run.py", "tests/test_metrics.py"]),
-    "umbmark": ("calibration/umbmark.py", ["tests/test_calibration.py"]),
+    "umbmark": ("calibration/umbmark.py", ["tests/test_calibration.py",
+                                           "tests/test_umbmark_calibrated.py"]),
+    "formulas": ("calibration/formulas.py", ["tests/test_calibration.py",
+                                             "tests/test_calibration_methods.py"]),
+    "procedure": ("calibration/procedure.py", ["tests/test_calibration.py",
+                                               "tests/test_umbmark_calibrated.py",
+                                               "tests/test_calibration_methods.py"]),
     "ros": ("maps/ros.py", ["tests/test_maps_ros.py"]),
     "image": ("maps/image.py", ["tests/test_maps_ros.py"]),
 }
@@ -83,33 +90,47 @@ REJIT = {
 }
 
 
-def _copy_tree() -> None:
-    if TREE.exists():
-        shutil.rmtree(TREE)
-    TREE.mkdir(parents=True)
+def tree(name: str) -> Path:
+    """The private copy of the repository that session ``name`` mutates."""
+    return TREES / name
+
+
+def base_cache(name: str) -> Path:
+    """The numba cache built from ``tree(name)`` unmutated.  numba keys a cache entry on the
+    source file's path and stamp, so each tree needs its own."""
+    return TREES / f"{name}.numba-cache"
+
+
+def _copy_tree(name: str) -> None:
+    dest = tree(name)
+    if dest.exists():
+        shutil.rmtree(dest)
+    dest.mkdir(parents=True)
     ignore = shutil.ignore_patterns("__pycache__", "*.pyc", "*.nbi", "*.nbc", "*.egg-info")
-    for name in ("src", "tests", "data"):
-        if (ROOT / name).exists():
-            shutil.copytree(ROOT / name, TREE / name, ignore=ignore)
-    shutil.copy2(ROOT / "pyproject.toml", TREE / "pyproject.toml")
+    for part in ("src", "tests", "data"):
+        if (ROOT / part).exists():
+            shutil.copytree(ROOT / part, dest / part, ignore=ignore)
+    shutil.copy2(ROOT / "pyproject.toml", dest / "pyproject.toml")
 
 
-def _env() -> dict[str, str]:
+def _env(name: str) -> dict[str, str]:
     env = dict(os.environ)
-    env["PYTHONPATH"] = str(TREE / "src")
+    env["PYTHONPATH"] = str(tree(name) / "src")
     env["PYTHONDONTWRITEBYTECODE"] = "1"
+    env["CANAV_MUTATION_CACHE"] = str(base_cache(name))
     return env
 
 
-def _warm_cache() -> None:
-    """Compile every kernel once from the unmutated tree into BASE_CACHE."""
-    if BASE_CACHE.exists():
-        shutil.rmtree(BASE_CACHE)
-    env = _env() | {"NUMBA_CACHE_DIR": str(BASE_CACHE)}
+def _warm_cache(name: str) -> None:
+    """Compile every kernel once from the unmutated tree into ``base_cache(name)``."""
+    cache = base_cache(name)
+    if cache.exists():
+        shutil.rmtree(cache)
+    env = _env(name) | {"NUMBA_CACHE_DIR": str(cache)}
     subprocess.run([sys.executable, "-m", "pytest", "-q", "-x", "-p", "no:cacheprovider",
                     "-o", "addopts=", "tests/test_ca.py", "tests/test_robot_kernel.py",
                     "tests/test_run.py", "-k", "not slow"],
-                   cwd=TREE, env=env, check=True, stdout=subprocess.DEVNULL)
+                   cwd=tree(name), env=env, check=True, stdout=subprocess.DEVNULL)
 
 
 def _config(name: str) -> Path:
@@ -118,7 +139,7 @@ def _config(name: str) -> Path:
     text = "\n".join([
         "[cosmic-ray]",
         f'module-path = "src/canav/{module}"',
-        "timeout = 240.0",
+        "timeout = 150.0",
         "excluded-modules = []",
         f"test-command = {json.dumps(' '.join(runner))}",
         "",
@@ -131,18 +152,21 @@ def _config(name: str) -> Path:
     return path
 
 
-def _cr(*args: str) -> None:
-    subprocess.run([sys.executable, "-m", "cosmic_ray.cli", *args], cwd=TREE, env=_env(),
-                   check=True)
+def _cr(name: str, *args: str) -> None:
+    subprocess.run([sys.executable, "-m", "cosmic_ray.cli", *args], cwd=tree(name),
+                   env=_env(name), check=True)
 
 
 def run(name: str) -> None:
+    _copy_tree(name)
+    _warm_cache(name)
     config = _config(name)
     session = BUILD / f"{name}.sqlite"
     if not session.exists():
-        _cr("init", str(config), str(session))
-        skip_unmodelled(session, TREE / "src" / "canav" / MODULES[name][0], ONLY.get(name))
-    _cr("exec", str(config), str(session))
+        _cr(name, "init", str(config), str(session))
+        skip_unmodelled(session, tree(name) / "src" / "canav" / MODULES[name][0],
+                        ONLY.get(name))
+    _cr(name, "exec", str(config), str(session))
 
 
 def annotation_spans(source: str) -> list[tuple[int, int, int, int]]:
@@ -308,10 +332,6 @@ def main() -> None:
         parser.error(f"unknown module(s): {' '.join(unknown)}")
     BUILD.mkdir(parents=True, exist_ok=True)
     if not args.report:
-        _copy_tree()
-        newest = max(f.stat().st_mtime for f in (TREE / "src").rglob("*.py"))
-        if not BASE_CACHE.exists() or BASE_CACHE.stat().st_mtime < newest:
-            _warm_cache()
         for name in names:
             if args.retest and (BUILD / f"{name}.sqlite").exists():
                 con = sqlite3.connect(BUILD / f"{name}.sqlite")

@@ -2,7 +2,7 @@
 
 ``python tools/mutation_test.py MODULE TEST_FILE...``: gives the run a fresh numba cache copied
 from the one built from the unmutated tree, less the entries of MODULE and of the modules that
-compile MODULE's functions, then runs ``pytest -x`` on the test files without doctests.
+compile MODULE's functions (``CANAV_MUTATION_CACHE``, set by tools/mutation.py), then runs ``pytest -x`` on the test files without doctests.
 Exit status 0 means the mutant survived.
 """
 from __future__ import annotations
@@ -15,23 +15,24 @@ import tempfile
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from mutation import BASE_CACHE, REJIT  # noqa: E402
+from mutation import REJIT  # noqa: E402
 
 
 def main() -> int:
     module, tests = sys.argv[1], sys.argv[2:]
     stale = {Path(module).stem, *(Path(m).stem for m in REJIT.get(module, []))}
+    base = Path(os.environ["CANAV_MUTATION_CACHE"])   # set by tools/mutation.py
     with tempfile.TemporaryDirectory(prefix="canav-mut-") as tmp:
         cache = Path(tmp) / "numba"
-        if BASE_CACHE.exists():
-            shutil.copytree(BASE_CACHE, cache)
+        if base.exists():
+            shutil.copytree(base, cache)
             for f in cache.rglob("*.nb[ic]"):
                 if f.name.split(".")[0] in stale:
                     f.unlink()
         env = dict(os.environ, NUMBA_CACHE_DIR=str(cache))
         tests = [t for t in tests if Path(t.split("::")[0]).exists()]
         cmd = [sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider",
-               "-o", "addopts=", "--timeout=200", *tests]
+               "-o", "addopts=", "--timeout=100", "--timeout-method=thread", *tests]
         return subprocess.run(cmd, env=env, stdout=subprocess.DEVNULL,
                               stderr=subprocess.DEVNULL).returncode
 
