@@ -240,6 +240,25 @@ def test_dask_reproduce_equals_local_and_resumed(dask_cluster, tmp_path):
     pd.testing.assert_frame_equal(full.table, local, check_exact=True)
 
 
+def cap_job(params):
+    """The cell cap the worker that runs this job applies."""
+    from canav.grid import max_cells
+    return [{"index": params["index"], "cap": max_cells()}]
+
+
+def test_dask_workers_apply_the_submitters_cell_cap(dask_cluster, monkeypatch):
+    """``--max-cells`` (``$CANAV_MAX_CELLS`` in the parent) reaches workers that were started
+    without it."""
+    from canav.grid import DEFAULT_MAX_CELLS, MAX_CELLS_ENV
+
+    monkeypatch.setenv(MAX_CELLS_ENV, "12345")
+    got = mc.execute(cap_job, jobs(3), scheduler=dask_cluster, chunk_size=1)
+    assert sorted(r["cap"] for _, rows in got for r in rows) == [12345] * 3
+    monkeypatch.delenv(MAX_CELLS_ENV)
+    got = mc.execute(cap_job, jobs(2), scheduler=dask_cluster, chunk_size=1)
+    assert [r["cap"] for _, rows in got for r in rows] == [DEFAULT_MAX_CELLS] * 2
+
+
 def test_progress_bar_on_a_terminal(monkeypatch):
     monkeypatch.setattr(sys.stderr, "isatty", lambda: True, raising=False)
     seen = []

@@ -197,3 +197,15 @@ def test_margin_scenario_has_the_paper_routes_one_cell_off_the_wall():
         assert b.headings == a.headings and b.length_m == pytest.approx(a.length_m)
         assert [(c.ix - 1, c.iy - 1) for c in b.cells] == [tuple(c) for c in a.cells]
         assert all(1 <= c.ix <= 18 and 1 <= c.iy <= 9 for c in b.cells)
+
+
+def test_planner_config_is_immutable_and_hashable():
+    """A plan's parameters cannot change under a planner that holds them, and a config can key a
+    cache of plans."""
+    import dataclasses
+
+    cfg = PlannerConfig(model="oliveira", enlarge=2)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        cfg.enlarge = 3
+    assert cfg.enlarge == 2
+    assert {cfg: "plan"}[PlannerConfig(model="oliveira", enlarge=2)] == "plan"

@@ -153,8 +153,25 @@ def run_pool(run_batch, fn, split, workers: int, rep, finish) -> None:
         pool.shutdown(wait=True, cancel_futures=True)
 
 
+def capped_batch(cap: int, run_batch, fn, batch):
+    """``run_batch(fn, batch)`` under the cell cap ``cap`` (:func:`canav.grid.max_cells`).
+
+    A local worker inherits ``$CANAV_MAX_CELLS`` (``--max-cells``) from the parent; a Dask worker
+    runs in its own environment, so each batch carries the submitter's cap and sets it first.
+    It is left set: every batch a worker runs sets its own.
+    """
+    from canav.grid import MAX_CELLS_ENV
+
+    os.environ[MAX_CELLS_ENV] = str(int(cap))
+    return run_batch(fn, batch)
+
+
 def run_dask(run_batch, fn, split, scheduler: str, rep, finish) -> None:
-    """As :func:`run_pool` on a Dask cluster; on Ctrl-C the pending batches are cancelled there."""
+    """As :func:`run_pool` on a Dask cluster; on Ctrl-C the pending batches are cancelled there.
+    Each batch runs under the submitting process's cell cap (:func:`capped_batch`)."""
+    from canav.grid import max_cells
+
+    cap = max_cells()
     client = connect(scheduler)
     futures = []
     try:
@@ -162,7 +179,8 @@ def run_dask(run_batch, fn, split, scheduler: str, rep, finish) -> None:
         n_workers = max(1, sum(w.get("nthreads", 1) for w in
                                client.scheduler_info().get("workers", {}).values()))
         rep.workers, rep.where = n_workers, f"dask {scheduler}"
-        futures = [client.submit(run_batch, fn, b, pure=False) for b in split(n_workers)]
+        futures = [client.submit(capped_batch, cap, run_batch, fn, b, pure=False)
+                   for b in split(n_workers)]
         seen = set()
         try:
             for fut in as_completed(futures, loop=client.loop):
