@@ -1,0 +1,94 @@
+"""The executor's own contract: which engine runs, what it accepts, its step limits.
+
+The fast-equals-python proofs (``test_robot_kernel.py``) are only proofs if ``engine="python"``
+really runs the per-step loop and ``engine="fast"`` the kernel; these tests pin that, and the
+limits the executor derives from its arguments, in whole control steps (ideal robot, 8 ms).
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from canav.errors import InputError
+from canav.robot import executor, load_robot
+from canav.robot.engines import kinematic_kernel
+from canav.robot.executor import Drive, Rotate, execute
+from canav.robot.geometry import Pose
+from canav.robot.world import World
+
+
+@pytest.fixture(scope="module")
+def ideal():
+    return load_robot("ideal", slip=0)
+
+
+def _refuse(name):
+    def refuse(*args, **kwargs):
+        raise AssertionError(f"{name} must not run")
+    return refuse
+
+
+@pytest.mark.parametrize("engine, other", [("python", "run_fast"), ("fast", "_run_python"),
+                                           ("kinematic", "_run_python")])
+def test_each_engine_runs_its_own_loop(ideal, monkeypatch, engine, other):
+    target = kinematic_kernel if other == "run_fast" else executor
+    monkeypatch.setattr(target, other, _refuse(other))
+    ex = execute(ideal, None, [Drive(0.1)], Pose(0, 0, 0), rng=1, engine=engine)
+    assert (ex.outcome, ex.state.steps, ex.state.count_left) == ("done", 544, 776)
+
+
+def test_a_custom_body_runs_the_python_loop(ideal, monkeypatch):
+    from canav.robot.engines.kinematic import DiffDriveBody
+
+    monkeypatch.setattr(kinematic_kernel, "run_fast", _refuse("run_fast"))
+    body = DiffDriveBody(ideal.true, World.empty(), max_speed=ideal.motion.max_speed)
+    ex = execute(ideal, None, [Drive(0.1)], Pose(0, 0, 0), rng=1, engine="fast", body=body)
+    assert ex.state.steps == 544 and ex.state.body is body
+
+
+@pytest.mark.parametrize("substeps", [1, 2, 3, 4.0])
+def test_whole_substeps_from_one_are_accepted(ideal, substeps):
+    ex = execute(ideal, None, [Drive(0.01)], Pose(0, 0, 0), rng=1, substeps=substeps)
+    assert ex.outcome == "done"
+
+
+@pytest.mark.parametrize("substeps", [0, -1, 1.5, 2.5, True, False])
+def test_other_substeps_are_refused(ideal, substeps):
+    with pytest.raises(InputError, match="substeps"):
+        execute(ideal, None, [Drive(0.01)], Pose(0, 0, 0), rng=1, substeps=substeps)
+
+
+@pytest.mark.parametrize("engine", ["fast", "python"])
+def test_the_stuck_limit_is_at_least_one_step(ideal, engine):
+    # the corner of test_robot_exact: 905 steps to the jam, then ceil(stuck_time_s / 8 ms)
+    # no-progress steps, but never fewer than one
+    from test_robot_exact import corner_grid
+
+    w = World(corner_grid(), 0.2)
+
+    def steps(stuck_time_s):
+        ex = execute(ideal, w, [Drive(0.5)], Pose(0.2, 0.2, math.pi / 4), rng=1, engine=engine,
+                     stuck_time_s=stuck_time_s)
+        assert ex.outcome == "stuck"
+        return ex.state.steps
+
+    assert [steps(t) for t in (0.001, 0.008, 0.0081, 0.016)] == [906, 906, 907, 907]
+
+
+@pytest.mark.parametrize("engine", ["fast", "python"])
+def test_the_clock_limit_counts_whole_steps(ideal, engine):
+    # floor(max_time_s / 8 ms), with 1e-9 of round-off allowed: 0.024 s is 3 steps, not 2
+    def steps(max_time_s):
+        return execute(ideal, None, [Drive(0.5)], Pose(0, 0, 0), rng=1, engine=engine,
+                       max_time_s=max_time_s).state.steps
+
+    assert [steps(t) for t in (0.0, 0.007, 0.008, 0.024, 0.0239)] == [0, 0, 1, 3, 2]
+
+
+def test_without_recording_there_is_no_trajectory(ideal):
+    for engine in ("fast", "python"):
+        ex = execute(ideal, None, [Drive(0.02), Rotate(0.1)], Pose(0, 0, 0), rng=1, engine=engine,
+                     record=False)
+        assert ex.trajectory is None and ex.outcome == "done" and ex.moves_done == 2
