@@ -92,3 +92,69 @@ def test_without_recording_there_is_no_trajectory(ideal):
         ex = execute(ideal, None, [Drive(0.02), Rotate(0.1)], Pose(0, 0, 0), rng=1, engine=engine,
                      record=False)
         assert ex.trajectory is None and ex.outcome == "done" and ex.moves_done == 2
+
+
+def test_only_the_first_four_arguments_are_positional(ideal):
+    ex = execute(ideal, world=None, primitives=[Drive(0.01)], start=Pose(0, 0, 0), rng=1)
+    assert ex.outcome == "done"
+    with pytest.raises(TypeError):
+        execute(ideal, None, [Drive(0.01)], Pose(0, 0, 0), 1)   # rng only by name
+
+
+def test_two_substeps_by_default():
+    # a slipping drive that slides along a wall: the sub-step count changes the last bits
+    obs = np.zeros((4, 6), bool)
+    obs[3, :] = True
+    w = World(obs, 0.1)
+    robot = load_robot("ideal", slip=0.1)
+
+    def end(**kw):
+        return execute(robot, w, [Drive(0.3)], Pose(0.1, 0.2, math.radians(30)), rng=1,
+                       **kw).true_pose
+
+    assert end() == end(substeps=2)
+    assert end(substeps=3) != end(substeps=2)      # the case does see the sub-step count
+
+
+class ScriptedBody:
+    """A body always in contact that goes through the given poses, one a control step, and
+    then stays at the last; each step counts one encoder step on each wheel."""
+
+    def __init__(self, poses):
+        self.poses = list(poses)
+        self.k = 0
+        self._pose = Pose(0.0, 0.0, 0.0)
+
+    def reset(self, pose):
+        self._pose = pose
+
+    def step(self, dt, left, right):
+        if self.k < len(self.poses):
+            self._pose = self.poses[self.k]
+            self.k += 1
+        return 1, 1
+
+    @property
+    def pose(self):
+        return self._pose
+
+    @property
+    def in_contact(self):
+        return True
+
+
+@pytest.mark.parametrize("moved", [Pose(1e-3, 0.0, 0.0), Pose(0.0, 0.0, 0.05)])
+def test_moving_exactly_the_stuck_threshold_is_no_progress(ideal, moved):
+    # STUCK_DISTANCE = 1 mm and STUCK_ANGLE = 0.05 rad must be exceeded to count as progress:
+    # a first step of exactly that much leaves the anchor, so 5 no-progress steps end the run
+    # at step 5 (it would be step 6 if the step had reset the anchor)
+    from canav.robot.primitives import STUCK_ANGLE, STUCK_DISTANCE
+
+    assert (STUCK_DISTANCE, STUCK_ANGLE) == (1e-3, 0.05)
+    ex = execute(ideal, None, [Drive(1.0)], Pose(0, 0, 0), body=ScriptedBody([moved]),
+                 stuck_time_s=5 * 0.008)
+    assert (ex.outcome, ex.state.steps, ex.collisions) == ("stuck", 5, 0)
+    beyond = Pose(moved.x * 1.001, 0.0, moved.theta * 1.001)
+    ex = execute(ideal, None, [Drive(1.0)], Pose(0, 0, 0), body=ScriptedBody([beyond]),
+                 stuck_time_s=5 * 0.008)
+    assert (ex.outcome, ex.state.steps) == ("stuck", 6)
