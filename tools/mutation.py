@@ -158,7 +158,7 @@ def _cr(name: str, *args: str) -> None:
                    env=_env(name), check=True)
 
 
-def run(name: str) -> None:
+def run(name: str, sample: float = 1.0) -> None:
     _copy_tree(name)
     _warm_cache(name)
     config = _config(name)
@@ -167,7 +167,48 @@ def run(name: str) -> None:
         _cr(name, "init", str(config), str(session))
         skip_unmodelled(session, tree(name) / "src" / "canav" / MODULES[name][0],
                         ONLY.get(name))
+        if sample < 1.0:
+            keep_sample(name, sample)
     _cr(name, "exec", str(config), str(session))
+
+
+def _sample_file(name: str) -> Path:
+    return BUILD / f"{name}.sample.json"
+
+
+def keep_sample(name: str, fraction: float) -> None:
+    """Keep a uniform random ``fraction`` of session ``name``'s mutants (seeded by the module
+    name, so the same sample every time) and drop the others; the population is recorded for
+    the report.  Random mutant sampling (Wong & Mathur 1995) estimates the score of the whole
+    population; the report gives the estimate's Wilson 95 % interval."""
+    import random
+    import zlib
+
+    con = sqlite3.connect(BUILD / f"{name}.sqlite")
+    jobs = sorted(j for (j,) in con.execute(
+        "select job_id from mutation_specs where job_id not in"
+        " (select job_id from work_results where worker_outcome = 'SKIPPED')"))
+    rng = random.Random(zlib.crc32(name.encode()))
+    kept = set(rng.sample(jobs, max(1, round(fraction * len(jobs)))))
+    for job in jobs:
+        if job not in kept:
+            con.execute("delete from mutation_specs where job_id = ?", (job,))
+            con.execute("delete from work_items where job_id = ?", (job,))
+    con.commit()
+    con.close()
+    _sample_file(name).write_text(json.dumps({"fraction": fraction, "population": len(jobs),
+                                              "sampled": len(kept)}))
+    print(f"{name}: a sample of {len(kept)} of {len(jobs)} mutants ({fraction:.0%})")
+
+
+def wilson(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
+    """Wilson score interval of a proportion k / n."""
+    if n == 0:
+        return (0.0, 1.0)
+    p = k / n
+    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
+    half = z / (1 + z * z / n) * (p * (1 - p) / n + z * z / (4 * n * n)) ** 0.5
+    return centre - half, centre + half
 
 
 def annotation_spans(source: str) -> list[tuple[int, int, int, int]]:
@@ -311,6 +352,11 @@ def report(names: list[str], survivors: bool = False) -> None:
         killed = tally["KILLED"] + tally["INCOMPETENT"]   # incompetent: the mutant does not even run
         counted = killed + tally["SURVIVED"] - eq
         score = f"{100 * killed / counted:.1f} %" if counted else "n/a"
+        if _sample_file(name).exists():
+            meta = json.loads(_sample_file(name).read_text())
+            lo, hi = wilson(killed, counted)
+            label += f" (sample {meta['sampled']} of {meta['population']})"
+            score += f" [{100 * lo:.1f}, {100 * hi:.1f}]"
         print(f"| {label} | {len(rows)} | {tally['SKIPPED']} | {killed} | {tally['SURVIVED']} ({eq}) "
               f"| {tally['PENDING']} | {score} |")
         if survivors:
@@ -324,6 +370,8 @@ def main() -> None:
     parser.add_argument("--report", action="store_true", help="only print the score table")
     parser.add_argument("--retest", action="store_true",
                         help="run the surviving mutants again (after adding tests)")
+    parser.add_argument("--sample", type=float, default=1.0, metavar="F",
+                        help="a new session keeps a seeded random fraction F of the mutants")
     parser.add_argument("--survivors", action="store_true",
                         help="also print each surviving mutant not listed as equivalent")
     args = parser.parse_args()
@@ -339,7 +387,7 @@ def main() -> None:
                 con.execute("delete from work_results where test_outcome = 'SURVIVED'")
                 con.commit()
                 con.close()
-            run(name)
+            run(name, args.sample)
     report(names, survivors=args.survivors)
 
 
