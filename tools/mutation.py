@@ -364,6 +364,15 @@ def report(names: list[str], survivors: bool = False) -> None:
                 print(f"\n{module}:{row}:{op}\n{diff}")
 
 
+def equivalents_table() -> None:
+    """Print tools/mutation_equivalent.txt as the markdown table of docs/testing.md."""
+    print("| module:line | mutant | why no test can kill it |")
+    print("|---|---|---|")
+    for (module, row, op, mutated), reason in sorted(load_equivalent().items()):
+        mutant = mutated.replace("|", "\\|")
+        print(f"| {module}:{row} | {op.removeprefix('core/')}: `{mutant}` | {reason} |")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("modules", nargs="*", help=f"some of: {' '.join(MODULES)}")
@@ -372,9 +381,14 @@ def main() -> None:
                         help="run the surviving mutants again (after adding tests)")
     parser.add_argument("--sample", type=float, default=1.0, metavar="F",
                         help="a new session keeps a seeded random fraction F of the mutants")
+    parser.add_argument("--equivalents", action="store_true",
+                        help="print the equivalent mutants as a markdown table and stop")
     parser.add_argument("--survivors", action="store_true",
                         help="also print each surviving mutant not listed as equivalent")
     args = parser.parse_args()
+    if args.equivalents:
+        equivalents_table()
+        return
     names = args.modules or list(MODULES)
     unknown = [n for n in names if n not in MODULES]
     if unknown:
