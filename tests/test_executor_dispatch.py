@@ -158,3 +158,40 @@ def test_moving_exactly_the_stuck_threshold_is_no_progress(ideal, moved):
     ex = execute(ideal, None, [Drive(1.0)], Pose(0, 0, 0), body=ScriptedBody([beyond]),
                  stuck_time_s=5 * 0.008)
     assert (ex.outcome, ex.state.steps) == ("stuck", 6)
+
+
+def _wall_world():
+    obs = np.zeros((3, 3), bool)
+    obs[:, 2] = True                     # a wall at x = 0.4 for every y
+    return World(obs, 0.2)
+
+
+@pytest.mark.parametrize("engine", ["fast", "python"])
+def test_continuing_keeps_the_contact_episode(ideal, engine):
+    # touch the wall, back off 0.5 mm (inside the 1 mm release distance: the same episode), touch
+    # again: one collision, whether the run is one execution or continued from a state
+    r = ideal.true.body_radius
+    w = _wall_world()
+    start = Pose(0.4 - r - 0.002, 0.3, 0.0)
+    prims = [Drive(0.0023), Drive(-0.0005), Drive(0.001)]
+    whole = execute(ideal, w, prims, start, rng=1, engine=engine)
+    first = execute(ideal, w, prims[:2], start, rng=1, engine=engine)
+    assert first.state.contact and 0.4 - r - first.true_pose.x > 1e-4
+    rest = execute(ideal, w, prims[2:], state=first.state, engine=engine)
+    assert (whole.outcome, whole.collisions) == ("done", 1)
+    assert (rest.outcome, rest.collisions, rest.state.steps) == ("done", 1, whole.state.steps)
+
+
+def test_unequal_believed_wheels_are_commanded_as_in_the_kernel(ideal):
+    # the controller drives each wheel at level * mean diameter / its believed diameter, so that
+    # the believed wheels cover equal distances; the Python loop must do as the kernel does
+    import dataclasses
+
+    robot = dataclasses.replace(ideal, believed=dataclasses.replace(
+        ideal.believed, d_left=0.0414, d_right=0.0406))
+    fast = execute(robot, None, [Drive(0.1), Rotate(1.0)], Pose(0, 0, 0), rng=1, engine="fast")
+    py = execute(robot, None, [Drive(0.1), Rotate(1.0)], Pose(0, 0, 0), rng=1, engine="python")
+    assert (py.state.count_left, py.state.count_right) == (fast.state.count_left,
+                                                           fast.state.count_right)
+    assert py.true_pose == fast.true_pose and py.odom_pose == fast.odom_pose
+    assert py.state.steps == fast.state.steps
