@@ -195,3 +195,15 @@ def test_unequal_believed_wheels_are_commanded_as_in_the_kernel(ideal):
                                                            fast.state.count_right)
     assert py.true_pose == fast.true_pose and py.odom_pose == fast.odom_pose
     assert py.state.steps == fast.state.steps
+
+
+@pytest.mark.parametrize("bad, field", [(5, "start"), ((0.0, 0.0), "start"), ("abc", "start"),
+                                        ((0.0, float("nan"), 0.0), "start.y")])
+def test_a_pose_that_is_not_three_finite_numbers_is_refused(ideal, bad, field):
+    with pytest.raises(InputError, match=field):
+        execute(ideal, None, [Drive(0.01)], bad, rng=1)
+
+
+def test_warm_up_compiles_the_kernel():
+    executor.warm_up()
+    assert len(kinematic_kernel._kernel.signatures) >= 1
