@@ -250,3 +250,177 @@ def test_neighbour_reach_formula():
     assert neighbour_reach(g, World(obs, 0.0365), 1000.0, 0.1, 0.008, 2) == 2
     assert neighbour_reach(g, World(obs, 0.0366), 1000.0, 0.1, 0.008, 2) == 1
     assert neighbour_reach(g, World(obs, 0.07), 1000.0, 0.1, 0.008, 2) == 1
+
+
+# ------------------------------------------------- contact geometry: ties, windows, tolerances
+# Binary-exact coordinates (multiples of 1/64) so that every distance below is exact.
+
+def test_nearest_geometry_nothing_near_has_no_normal():
+    from canav.robot.contact import nearest_geometry
+
+    obs = np.zeros((3, 3), np.uint8)
+    obs[1, 1] = 1
+    # no obstacle array at all, a square out of reach, walls infinitely far: (inf, 0, 0)
+    assert nearest_geometry(0.3, 0.1, np.zeros((0, 0), np.uint8), 0.0, 0.0, 0.2, 0.0, 2) == (math.inf, 0.0, 0.0)
+    assert nearest_geometry(0.3, 0.1, obs, 0.0, 0.0, 0.2, -1.0, 0) == (math.inf, 0.0, 0.0)
+    assert nearest_geometry(0.3, 0.1, obs, 0.0, 0.0, 0.2, math.inf, 0) == (math.inf, 0.0, 0.0)
+
+
+def test_nearest_geometry_ties_go_to_the_first_wall():
+    from canav.robot.contact import nearest_geometry
+
+    obs = np.zeros((4, 4), np.uint8)               # x in [1, 2], y in [2, 3] (origin (1, 2))
+    # the centre: all four walls 0.5 away; the left one (checked first) wins
+    assert nearest_geometry(1.5, 2.5, obs, 1.0, 2.0, 0.25, 0.0, 1) == (0.5, 1.0, 0.0)
+    # left and right tie, bottom and top farther: the left wall
+    narrow = np.zeros((4, 2), np.uint8)             # x in [1, 1.5], y in [2, 3]
+    assert nearest_geometry(1.25, 2.5, narrow, 1.0, 2.0, 0.25, 0.0, 1) == (0.25, 1.0, 0.0)
+    # right and bottom tie (0.125): the right wall comes before the bottom one
+    assert nearest_geometry(1.875, 2.125, obs, 1.0, 2.0, 0.25, 0.0, 1) == (0.125, -1.0, 0.0)
+    # bottom and top tie, left and right farther: the bottom wall
+    wide = np.zeros((2, 4), np.uint8)               # x in [1, 2], y in [2, 2.5]
+    assert nearest_geometry(1.5, 2.25, wide, 1.0, 2.0, 0.25, 0.0, 1) == (0.25, 0.0, 1.0)
+    # right and top tie: the right wall; left and top tie: the left wall
+    assert nearest_geometry(1.875, 2.875, obs, 1.0, 2.0, 0.25, 0.0, 1) == (0.125, -1.0, 0.0)
+    assert nearest_geometry(1.125, 2.875, obs, 1.0, 2.0, 0.25, 0.0, 1) == (0.125, 1.0, 0.0)
+
+
+def test_nearest_geometry_ties_between_squares_and_walls():
+    from canav.robot.contact import nearest_geometry
+
+    obs = np.zeros((3, 4), np.uint8)
+    obs[1, 1] = 1                                   # the square [0.25, 0.5] x [0.25, 0.5]
+    # the left wall and the square's left side both 0.125 away: the wall (checked first) wins
+    assert nearest_geometry(0.125, 0.375, obs, 0.0, 0.0, 0.25, 0.0, 2) == (0.125, 1.0, 0.0)
+    # two squares side by side, the point on their shared side (x = 0.5): clearance 0, and the
+    # first square in row-major order (the left one) pushes out through its right side
+    obs[1, 2] = 1
+    d, nx, ny = nearest_geometry(0.5, 0.375, obs, 0.0, 0.0, 0.25, -1.0, 2)
+    assert (d, nx, ny) == (0.0, 1.0, 0.0)
+    # two squares 0.125 away on either side (left one first in row-major order)
+    two = np.zeros((1, 3), np.uint8)
+    two[0, 0] = two[0, 2] = 1                       # [0, 0.25] and [0.5, 0.75], y in [0, 0.25]
+    assert nearest_geometry(0.375, 0.125, two, 0.0, 0.0, 0.25, -1.0, 1) == (0.125, 1.0, 0.0)
+
+
+def test_nearest_geometry_inside_a_square():
+    from canav.robot.contact import nearest_geometry
+
+    obs = np.zeros((3, 3), np.uint8)
+    obs[1, 1] = 1                                   # [1.25, 1.5] x [2.25, 2.5] (origin (1, 2))
+    # the exact centre: all four sides 0.125 away, out through the left side (checked first)
+    assert nearest_geometry(1.375, 2.375, obs, 1.0, 2.0, 0.25, -1.0, 1) == (-0.125, -1.0, 0.0)
+    # inside a square at the border, nearest its left side, which is also the grid's edge where
+    # the wall stands (wall 0): the left wall is 1/16 away, the square's side 1/16 inside -> -1/16
+    edge = np.zeros((3, 3), np.uint8)
+    edge[1, 0] = 1                                  # [0, 0.25] x [0.25, 0.5]
+    assert nearest_geometry(0.0625, 0.375, edge, 0.0, 0.0, 0.25, 0.0, 1) == (-0.0625, -1.0, 0.0)
+
+
+def test_nearest_geometry_search_window():
+    from canav.robot.contact import nearest_geometry
+
+    # a non-zero origin: the square of cell (1, 1) at [1.25, 1.5] x [2.25, 2.5], seen from below
+    obs = np.zeros((3, 3), np.uint8)
+    obs[1, 1] = 1
+    assert nearest_geometry(1.375, 2.125, obs, 1.0, 2.0, 0.25, -1.0, 1) == (0.125, 0.0, -1.0)
+    assert nearest_geometry(1.125, 2.375, obs, 1.0, 2.0, 0.25, -1.0, 1) == (0.125, -1.0, 0.0)
+    # column 0 and row 0 are inside the window [c - reach, c + reach] clipped to the grid
+    col0 = np.zeros((3, 3), np.uint8)
+    col0[1, 0] = 1
+    assert nearest_geometry(0.375, 0.375, col0, 0.0, 0.0, 0.25, -1.0, 1) == (0.125, 1.0, 0.0)
+    # ... but never beyond it: the last column / row is not seen again at index -1 (no wrap-around)
+    last_col = np.zeros((3, 3), np.uint8)
+    last_col[1, 2] = 1
+    assert nearest_geometry(0.0625, 0.375, last_col, 0.0, 0.0, 0.25, -1.0, 1) == (math.inf, 0.0, 0.0)
+    last_row = np.zeros((3, 3), np.uint8)
+    last_row[2, 1] = 1
+    assert nearest_geometry(0.375, 0.0625, last_row, 0.0, 0.0, 0.25, -1.0, 1) == (math.inf, 0.0, 0.0)
+    # the point's cell is floor((x - ox) / cell) as in GridMap.world_to_cell: x = 1.0 with cells of
+    # 0.1 is cell 10 (1.0 / 0.1 rounds to 10.0, although 1.0 // 0.1 = 9.0), so with reach 1
+    # the window is cells 9..11 and sees the square of cell 11 at [1.1, 1.2]
+    far = np.zeros((13, 13), np.uint8)
+    far[5, 11] = 1
+    d, nx, ny = nearest_geometry(1.0, 0.55, far, 0.0, 0.0, 0.1, -1.0, 1)
+    assert (d, nx, ny) == (pytest.approx(0.1, abs=1e-15), -1.0, 0.0)
+    d, nx, ny = nearest_geometry(0.55, 1.0, far.T.copy(), 0.0, 0.0, 0.1, -1.0, 1)
+    assert (d, nx, ny) == (pytest.approx(0.1, abs=1e-15), 0.0, -1.0)
+
+
+def test_resolve_position_tolerances():
+    from canav.robot.contact import CONTACT_EPS, PENETRATION_TOL
+
+    assert (PENETRATION_TOL, CONTACT_EPS) == (1e-12, 1e-9)
+    free = np.zeros((4, 4), np.uint8)               # walls at x = 0 and 1, y = 0 and 1
+    r = 0.0625
+
+    def resolve(tx):
+        return resolve_position(0.5, 0.5, tx, 0.5, r, free, 0.0, 0.0, 0.25, 0.0, 1)
+
+    # a penetration of 2^-42 m (< 1e-12) is accepted: the target stands as it is
+    tx = 0.0625 - 2.0 ** -42
+    assert resolve(tx) == (tx, 0.5, tx, True)
+    # a penetration of exactly PENETRATION_TOL too (neither pushed nor cancelled)
+    tx = 0.0625 - 1e-12
+    assert resolve(tx) == (tx, 0.5, tx, True)
+    # 2e-12 is pushed out to touch the wall exactly
+    x, y, d, contact = resolve(0.0625 - 2e-12)
+    assert (x, y, contact) == (0.0625, 0.5, True) and d == 0.0625
+    # clearance exactly r + CONTACT_EPS is still contact; 2e-9 beyond it is not
+    tx = 0.0625 + 1e-9
+    assert resolve(tx) == (tx, 0.5, tx, True)
+    tx = 0.0625 + 2e-9
+    assert resolve(tx) == (tx, 0.5, tx, False)
+
+
+def test_resolve_position_push_passes_through_a_solid_strip():
+    # a row of n solid cells of 1/16 m (cells (0..n-1, 1), origin (1, 2)), disc radius 3/64 m.
+    # The target, 1/64 m left of cell 0's right side, is pushed out through that side to 3/64 m
+    # beyond it, i.e. 1/64 m left of the next cell's right side: one pass per cell. So 8 cells
+    # take exactly PUSH_PASSES = 8 passes (ending 3/64 m right of the strip), 9 cells cannot be
+    # left and the disc stays where it was.
+    assert PUSH_PASSES == 8
+    c, r = 0.0625, 0.046875
+    start = (1.0 + 10.5 * c, 2.0 + 1.5 * c)      # free, 3/32 m right of the longest strip
+    for n, expected in [(8, (1.0 + 8 * c + r, 2.0 + 1.5 * c, r, True)),
+                        (9, (start[0], start[1], 1.5 * c, False))]:
+        obs = np.zeros((3, 12), np.uint8)
+        obs[1, :n] = 1
+        got = resolve_position(*start, 1.0 + 3 / 64, 2.0 + 1.5 * c, r, obs, 1.0, 2.0, c, -1.0, 2)
+        assert got == expected, n
+
+
+def test_arc_step_series_at_the_threshold():
+    from canav.robot.contact import arc_step
+
+    # |dth / 2| = 1e-4 exactly is still the series side: chord 1 - h^2/6 = 0.9999999983333333
+    # (sin(h)/h rounds to ...334); heading -h so that the chord points along +x (cos 0 = 1)
+    dx, dy, th = arc_step(0.0, 0.0, -1e-4, 1.0, 2e-4)
+    assert (dx, dy, th) == (0.9999999983333333, 0.0, 1e-4)
+    dx, dy, th = arc_step(0.0, 0.0, 1e-4, 1.0, -2e-4)
+    assert (dx, dy, th) == (0.9999999983333333, 0.0, -1e-4)
+
+
+def test_neighbour_reach_per_substep():
+    from canav.robot.contact import neighbour_reach
+
+    # 5 sub-steps: 1000 * 1.1 * 0.008 / 5 = 1.76 steps of pi * 0.041 / 1000 m = 0.00022670 m;
+    # radius + move + 1 mm = 0.0362267 m: 2 cells of 0.0362 m (1 cell if the 1.76 were floored)
+    g = load_robot("ideal").true
+    obs = np.zeros((2, 2), bool)
+    assert neighbour_reach(g, World(obs, 0.0362), 1000.0, 0.1, 0.008, 5) == 2
+    assert neighbour_reach(g, World(obs, 0.0363), 1000.0, 0.1, 0.008, 5) == 1
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+def test_slip_noise_is_drawn_in_blocks_of_4096_steps(engine):
+    # 125 noisy control steps take one block of 4096 x 2 uniforms from the caller's generator,
+    # so the generator's next draw is the 8193rd of its stream
+    robot = load_robot("ideal", slip=0.05)
+    gen = np.random.default_rng(11)
+    ex = execute(robot, None, [Drive(0.5)], Pose(0, 0, 0), rng=gen, engine=engine, max_time_s=1.0)
+    assert ex.outcome == "timeout" and ex.state.steps == 125
+    assert ex.state.noise.shape == (4096, 2) and ex.state.noise_index == 125
+    ref = np.random.default_rng(11)
+    assert np.array_equal(ex.state.noise, ref.random((4096, 2)))
+    assert gen.random() == ref.random()
