@@ -396,6 +396,11 @@ def main() -> None:
         parser.error(f"unknown module(s): {' '.join(unknown)}")
     BUILD.mkdir(parents=True, exist_ok=True)
     if not args.report:
+        try:
+            import cosmic_ray  # noqa: F401
+        except ImportError:
+            raise SystemExit("tools/mutation.py: cosmic-ray is not installed; "
+                             "run `make mutation` (it installs the dev extra)") from None
         for name in names:
             if args.retest and (BUILD / f"{name}.sqlite").exists():
                 con = sqlite3.connect(BUILD / f"{name}.sqlite")
