@@ -129,6 +129,7 @@ def run_pool(run_batch, fn, split, workers: int, rep, finish) -> None:
     pool = ProcessPoolExecutor(max_workers=n, mp_context=mp.get_context("spawn"),
                                initializer=_ignore_sigint)
     pending: set = set()
+    interrupted = False
     try:
         pending = {pool.submit(run_batch, fn, b) for b in batches}
         while pending:
@@ -142,15 +143,17 @@ def run_pool(run_batch, fn, split, workers: int, rep, finish) -> None:
             raise InputError(MAIN_GUARD_HELP) from None
         raise
     except KeyboardInterrupt:
-        for fut in pending:
-            fut.cancel()
+        interrupted = True
         for fut in [f for f in pending if f.done() and not f.cancelled() and f.exception() is None]:
             finish(fut.result())          # batches that came back meanwhile are kept too
+        # Stop the workers; the pool then fails every pending future with BrokenProcessPool.
+        # They are not cancelled first: Python 3.11's pool raises InvalidStateError in its
+        # manager thread when it fails a cancelled future (CPython gh-107219, fixed in 3.12).
         for proc in list(getattr(pool, "_processes", {}).values()):
             proc.terminate()
         raise
     finally:
-        pool.shutdown(wait=True, cancel_futures=True)
+        pool.shutdown(wait=True, cancel_futures=not interrupted)
 
 
 def capped_batch(cap: int, run_batch, fn, batch):
