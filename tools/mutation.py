@@ -129,10 +129,13 @@ def _warm_cache(name: str) -> None:
     if cache.exists():
         shutil.rmtree(cache)
     env = _env(name) | {"NUMBA_CACHE_DIR": str(cache)}
-    subprocess.run([sys.executable, "-m", "pytest", "-q", "-x", "-p", "no:cacheprovider",
-                    "-o", "addopts=", "tests/test_ca.py", "tests/test_robot_kernel.py",
-                    "tests/test_run.py", "-k", "not slow"],
-                   cwd=tree(name), env=env, check=True, stdout=subprocess.DEVNULL)
+    done = subprocess.run([sys.executable, "-m", "pytest", "-q", "-x", "-p", "no:cacheprovider",
+                           "-o", "addopts=", "tests/test_ca.py", "tests/test_robot_kernel.py",
+                           "tests/test_run.py", "-k", "not slow"],
+                          cwd=tree(name), env=env, capture_output=True, text=True)
+    if done.returncode != 0:
+        # every mutant would count as killed: stop instead
+        raise SystemExit(f"{name}: the unmutated tree fails its tests:\n{done.stdout[-3000:]}")
 
 
 def _config(name: str) -> Path:
