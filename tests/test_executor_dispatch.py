@@ -207,3 +207,39 @@ def test_a_pose_that_is_not_three_finite_numbers_is_refused(ideal, bad, field):
 def test_warm_up_compiles_the_kernel():
     executor.warm_up()
     assert len(kinematic_kernel._kernel.signatures) >= 1
+
+
+def test_a_negative_clock_limit_is_refused(ideal):
+    with pytest.raises(InputError, match="max_time_s"):
+        execute(ideal, None, [Drive(0.01)], Pose(0, 0, 0), rng=1, max_time_s=-0.5)
+
+
+#: a wheel diameter whose encoder step pi * D / 1000 is exactly 2**-13 m, so that distances in
+#: steps are exact and the executor's thresholds can be hit exactly
+BINARY_D = 0.03885618727829476
+
+
+@pytest.fixture(scope="module")
+def binary():
+    import dataclasses
+
+    r = load_robot("ideal", slip=0)
+    geo = dataclasses.replace(r.true, d_left=BINARY_D, d_right=BINARY_D)
+    assert math.pi * BINARY_D / 1000 == 2 ** -13
+    return dataclasses.replace(r, true=geo, believed=geo)
+
+
+@pytest.mark.parametrize("engine", ["fast", "python"])
+def test_exactly_half_a_step_left_is_done(binary, engine):
+    # 7.5 steps: slow from the start (7.5 <= 80 steps left), 0.4 steps a control step; at 7
+    # counts (step 18, wheels at 7.2) exactly 0.5 steps remain, which is done
+    ex = execute(binary, None, [Drive(7.5 * 2 ** -13)], Pose(0, 0, 0), rng=1, engine=engine)
+    assert (ex.state.steps, ex.state.count_left, ex.state.count_right) == (18, 7, 7)
+
+
+@pytest.mark.parametrize("engine", ["fast", "python"])
+def test_exactly_eighty_steps_left_is_slow(binary, engine):
+    # 100 steps: cruise (2 a control step) while more than 80 remain, i.e. 10 steps to 20 counts;
+    # then exactly 80 remain, which is slow: 0.4 a step, 200 steps to 100 counts -> 210 steps
+    ex = execute(binary, None, [Drive(100 * 2 ** -13)], Pose(0, 0, 0), rng=1, engine=engine)
+    assert (ex.state.steps, ex.state.count_left) == (210, 100)
