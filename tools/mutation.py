@@ -378,8 +378,8 @@ def equivalents_table() -> None:
     print("| module:line | mutant | why no test can kill it |")
     print("|---|---|---|")
     for (module, row, op, mutated), reason in sorted(load_equivalent().items()):
-        mutant = mutated.replace("|", "\\|")
-        print(f"| {module}:{row} | {op.removeprefix('core/')}: `{mutant}` | {reason} |")
+        mutant = f"`{mutated}`".replace("|", "\\|") if mutated else "(the line removed)"
+        print(f"| {module}:{row} | {op.removeprefix('core/')}: {mutant} | {reason} |")
 
 
 def main() -> None:
