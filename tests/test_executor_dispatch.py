@@ -74,7 +74,7 @@ def test_the_stuck_limit_is_at_least_one_step(ideal, engine):
         assert ex.outcome == "stuck"
         return ex.state.steps
 
-    assert [steps(t) for t in (0.001, 0.008, 0.0081, 0.016)] == [906, 906, 907, 907]
+    assert [steps(t) for t in (1e-12, 0.001, 0.008, 0.0081, 0.016)] == [906, 906, 906, 907, 907]
 
 
 @pytest.mark.parametrize("engine", ["fast", "python"])
