@@ -283,3 +283,42 @@ def test_already_at_the_goal_is_no_move():
         descend_heading(f, Cell(0, 0), Cell(4, 2), 0, MOORE_HEADINGS)
     with pytest.raises(TypeError):
         descend(chebyshev_to(Cell(1, 1), 3, 3), Cell(0, 0), Cell(1, 1), 0)
+
+
+def _field(rows, goal):
+    from canav.ca import heading_distance
+
+    return heading_distance(np.array(rows, bool)[::-1], goal)   # rows listed top (north) first
+
+
+def test_heading_descent_ties_go_to_the_cell_nearest_the_goal():
+    # from (4, 0) NW to (3, 1); there, facing NW, W then SW and SW then W both cost 3 turns; SW's cell (2, 0) is 2 from
+    # the goal (squared 4), W's (2, 1) is sqrt(5) (squared 5): SW first
+    from canav.planning.path import descend_heading
+
+    f = _field([[1, 0, 1, 1, 1],
+                [1, 1, 1, 0, 1]], (0, 0))
+    assert descend_heading(f, Cell(4, 0), Cell(0, 0), 3) == [3, 5, 4, 4]
+
+
+def test_heading_descent_does_not_wrap_below_the_bottom_row():
+    # from the bottom row the moves south (SW, S, SE) leave the grid; they must not wrap to the
+    # top row, where the goal is
+    from canav.planning.path import descend_heading
+
+    f = _field([[0, 1, 1, 1, 0],
+                [0, 1, 1, 0, 1],
+                [1, 1, 1, 1, 1],
+                [1, 1, 1, 1, 1]], (2, 3))
+    assert descend_heading(f, Cell(3, 0), Cell(2, 3), 5) == [3, 2, 2]
+
+
+def test_heading_descent_default_turn_cost_is_the_fields():
+    # a field of the default turn cost (1) descends with the default: one move NE after 4 turns
+    from canav.planning.path import descend_heading
+
+    f = _field([[1, 1, 1, 1],
+                [0, 1, 1, 1],
+                [1, 1, 1, 1],
+                [1, 1, 1, 1]], (2, 2))
+    assert descend_heading(f, Cell(1, 1), Cell(2, 2), 5) == [1]
