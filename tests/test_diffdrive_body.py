@@ -71,6 +71,13 @@ def test_the_default_collision_search_is_sized_for_8_ms_and_two_substeps(cell, r
     assert b.substeps == 2 and b.reach == reach
 
 
+def test_only_geometry_and_world_are_positional():
+    b = DiffDriveBody(Geometry(), world=World.empty(), slip=0.0, rng=1)
+    assert b.world.nx == 0 and b.slip == 0.0
+    with pytest.raises(TypeError):
+        DiffDriveBody(Geometry(), World.empty(), 0.1)        # slip only by name
+
+
 @pytest.mark.parametrize("substeps", [0, -1, 1.5, 2.5, True, False])
 def test_other_substeps_are_refused(substeps):
     with pytest.raises(InputError, match="substeps"):
