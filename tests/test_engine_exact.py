@@ -138,6 +138,29 @@ def test_an_episode_ends_beyond_one_millimetre_not_at_it(binary, engine):
 
 
 @pytest.mark.parametrize("engine", ENGINES)
+def test_sliding_exactly_one_millimetre_in_contact_is_no_progress(binary, engine):
+    # touching the south border (y = 0) at x = 0, sliding east at 256 steps/s: each sub-step
+    # moves fl(0.000125) m, and 8 of them (4 control steps) add up to fl(0.001) exactly, i.e.
+    # STUCK_DISTANCE; that is not more than it, so 4 no-progress steps end the run at step 4
+    robot = dataclasses.replace(binary, motion=dataclasses.replace(binary.motion, cruise=256.0))
+    world = wall_world(origin=(-0.25, 0.0))
+    ex = execute(robot, world, [Drive(0.01)], Pose(0.0, R, 0.0), rng=1, engine=engine,
+                 stuck_time_s=4 * 0.008)
+    assert ex.trajectory.x.tolist() == [0.0, 0.00025, 0.0005, 0.00075, 0.001]
+    assert (ex.outcome, ex.state.steps, ex.state.stuck_steps, ex.collisions) == ("stuck", 4, 4, 0)
+    assert ex.trajectory.contact.all()
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+def test_a_run_without_slip_draws_nothing(binary, engine):
+    # no slip: the generator is never read (SPEC §5), so a shared generator is left as it was
+    g = np.random.default_rng(5)
+    execute(binary, wall_world(), [Drive(50 * S), Rotate(0.5)], Pose(0.5, Y, 0.0), rng=g,
+            engine=engine)
+    assert g.random() == np.random.default_rng(5).random()
+
+
+@pytest.mark.parametrize("engine", ENGINES)
 def test_the_stuck_anchor_heading_follows_the_robot_outside_contact(engine):
     # ideal robot (test_robot_exact): the quarter turn clockwise takes 320 steps, then the drive
     # from x = 0.3 meets the wall at x = 0.4 - 0.035 on its 253rd step (505 encoder steps
