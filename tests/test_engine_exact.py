@@ -152,6 +152,64 @@ def test_sliding_exactly_one_millimetre_in_contact_is_no_progress(binary, engine
 
 
 @pytest.mark.parametrize("engine", ENGINES)
+def test_turning_exactly_stuck_angle_in_contact_is_no_progress(binary, engine):
+    # wheelbase 5/256 m, one sub-step: a control step turns (2 * 250 * 2**-13 m/s * 8 ms) / b
+    # = 2**-11 / 0.01953125 = fl(0.025) rad, so two steps turn fl(0.05) rad = STUCK_ANGLE
+    # exactly, which is not more: touching the south border all along, 2 no-progress steps
+    # end the run at step 2
+    geo = dataclasses.replace(binary.true, wheelbase=0.01953125)
+    robot = dataclasses.replace(binary, true=geo, believed=geo)
+    world = wall_world(origin=(-0.25, 0.0))
+    ex = execute(robot, world, [Rotate(1.0)], Pose(0.0, R, 0.0), rng=1, engine=engine,
+                 substeps=1, stuck_time_s=2 * 0.008)
+    assert ex.trajectory.theta.tolist() == [0.0, 0.025, 0.05]
+    assert (ex.outcome, ex.state.steps, ex.state.stuck_steps) == ("stuck", 2, 2)
+    assert ex.true_pose == Pose(0.0, R, 0.05) and ex.trajectory.contact.all()
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+def test_a_touch_in_the_first_sub_step_counts_when_the_second_leaves(binary, engine):
+    # 1 s control steps: a sub-step moves 125 steps = 15.26 mm. Heading -0.02 rad from 0.24 mm
+    # above the square's top (y = 0.25 + r + 2**-12), the first sub-step dips 0.31 mm and is
+    # pushed back onto the top face 3 mm before its east corner (0.5, 0.25): a touch; the second
+    # passes the corner, 12.2 mm east of it and 30.9 mm above, i.e. 33.27 mm from it, beyond
+    # the 1 mm release. The step is in contact (one collision); the next one is not.
+    motion = dataclasses.replace(binary.motion, control_dt=1.0)
+    robot = dataclasses.replace(binary, motion=motion)
+    obs = np.zeros((2, 3), bool)
+    obs[0, 1] = True                                 # the square [0.25, 0.5] x [0, 0.25]
+    world = World(obs, 0.25)
+    step = 125 * S
+    th = -0.02
+    x0 = 0.497 - step * math.cos(th)
+    ex = execute(robot, world, [Drive(500 * S)], Pose(x0, 0.25 + R + 2 ** -12, th), rng=1,
+                 engine=engine)
+    assert ex.trajectory.contact.tolist() == [False, True, False]
+    assert (ex.state.steps, ex.collisions, ex.state.contact_steps) == (2, 1, 1)
+    end = Pose(x0 + 4 * step * math.cos(th), 0.25 + R + 3 * step * math.sin(th), th)
+    assert tuple(ex.true_pose) == pytest.approx(tuple(end), abs=1e-12)
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+def test_a_fine_grid_with_a_short_clock_still_sees_the_wall(binary, engine):
+    # cells of 1/128 m: the collision search reaches ceil((r + 4 steps + 1 mm) / cell) = 5
+    # cells, and the wall is 5 cells east of the body's cell; 3 steps of clock (fewer than
+    # the reach) are enough to touch it 4 encoder steps away (end of step 2)
+    cell = 1 / 128
+    obs = np.zeros((16, 16), bool)
+    obs[:, 12] = True                                # the wall at x = 12/128 = 0.09375
+    world = World(obs, cell)
+    x0 = 0.09375 - R - 4 * S
+    y = 8.5 * cell
+    assert int(x0 // cell) == 7
+    ex = execute(binary, world, [Drive(50 * S)], Pose(x0, y, 0.0), rng=1, engine=engine,
+                 max_time_s=3 * 0.008)
+    assert (ex.outcome, ex.state.steps, ex.collisions, ex.state.contact_steps) == \
+        ("timeout", 3, 1, 2)
+    assert ex.true_pose == Pose(0.09375 - R, y, 0.0)
+
+
+@pytest.mark.parametrize("engine", ENGINES)
 def test_a_run_without_slip_draws_nothing(binary, engine):
     # no slip: the generator is never read (SPEC §5), so a shared generator is left as it was
     g = np.random.default_rng(5)
