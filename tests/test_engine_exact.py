@@ -267,6 +267,17 @@ def test_the_border_stands_at_its_margin(binary, engine):
     assert ex.true_pose == Pose(0.5625 - R, Y, 0.0)
 
 
+@pytest.mark.parametrize("engine", ENGINES)
+def test_without_a_border_the_floor_goes_on_past_the_grid(binary, engine):
+    # border off: nothing stands 1 m (or any distance) outside the grid edge x = 0.5; the body
+    # drives its 50 steps freely where a wall 1 m out would have stopped it after 41
+    world = World(np.zeros((3, 1), bool), 0.25, origin=ORIGIN, border=False)
+    x0 = 1.5 - R - 41 * S
+    ex = execute(binary, world, [Drive(50 * S)], Pose(x0, Y, 0.0), rng=1, engine=engine)
+    assert (ex.collisions, ex.state.contact_steps) == (0, 0)
+    assert ex.true_pose == Pose(x0 + 50 * S, Y, 0.0)
+
+
 def test_a_contact_state_continued_on_the_open_floor_is_the_same_on_both_engines(binary):
     # the floor without obstacles never ends an episode (nothing to measure a clearance to):
     # the compiled and the Python loop must agree on it as on every other input
