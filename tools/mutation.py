@@ -377,6 +377,24 @@ def report(names: list[str], survivors: bool = False) -> None:
                 print(f"\n{module}:{row}:{op}\n{diff}")
 
 
+def drop_live_survivors(name: str) -> int:
+    """Make the live (not equivalent) survivors of session ``name`` pending again, so that the
+    next ``exec`` reruns them; the equivalent ones cannot be killed and keep their result."""
+    module = MODULES[name][0]
+    equivalent = load_equivalent()
+    con = sqlite3.connect(BUILD / f"{name}.sqlite")
+    rows = con.execute("select s.job_id, s.start_pos_row, s.operator_name, coalesce(r.diff, '')"
+                       " from mutation_specs s join work_results r using(job_id)"
+                       " where r.test_outcome = 'SURVIVED'").fetchall()
+    live = [job for job, row, op, diff in rows
+            if (module, row, op, mutated_line(diff)) not in equivalent]
+    for job in live:
+        con.execute("delete from work_results where job_id = ?", (job,))
+    con.commit()
+    con.close()
+    return len(live)
+
+
 def equivalents_table() -> None:
     """Print tools/mutation_equivalent.txt as the markdown table of docs/testing.md."""
     print("| module:line | mutant | why no test can kill it |")
@@ -391,7 +409,7 @@ def main() -> None:
     parser.add_argument("modules", nargs="*", help=f"some of: {' '.join(MODULES)}")
     parser.add_argument("--report", action="store_true", help="only print the score table")
     parser.add_argument("--retest", action="store_true",
-                        help="run the surviving mutants again (after adding tests)")
+                        help="run the live (not equivalent) surviving mutants again (after adding tests)")
     parser.add_argument("--sample", type=float, default=1.0, metavar="F",
                         help="a new session keeps a seeded random fraction F of the mutants")
     parser.add_argument("--equivalents", action="store_true",
@@ -415,10 +433,7 @@ def main() -> None:
                              "run `make mutation` (it installs the dev extra)") from None
         for name in names:
             if args.retest and (BUILD / f"{name}.sqlite").exists():
-                con = sqlite3.connect(BUILD / f"{name}.sqlite")
-                con.execute("delete from work_results where test_outcome = 'SURVIVED'")
-                con.commit()
-                con.close()
+                drop_live_survivors(name)
             run(name, args.sample)
     report(names, survivors=args.survivors)
 
