@@ -59,7 +59,7 @@ MODULES: dict[str, tuple[str, list[str]]] = {
     "ca_reference": ("ca/reference.py", ["tests/test_ca.py", "tests/test_ca_edges.py",
                                          "tests/test_tiebreak.py",
                                          "tests/test_ca_reference_exact.py"]),
-    "ca_heading": ("ca/heading.py", ["tests/test_ca_heading.py", "tests/test_heading_exact.py"]),
+    "ca_heading": ("ca/heading.py", ["tests/test_heading_exact.py", "tests/test_ca_heading.py"]),
     "odometry": ("robot/odometry.py", ["tests/test_robot_physics.py", "tests/test_robot_exact.py"]),
     "contact": ("robot/contact.py", ["tests/test_robot_physics.py", "tests/test_robot_kernel.py",
                                      "tests/test_robot_exact.py"]),
