@@ -83,8 +83,8 @@ MODULES: dict[str, tuple[str, list[str]]] = {
     "procedure": ("calibration/procedure.py", ["tests/test_calibration.py",
                                                "tests/test_umbmark_calibrated.py",
                                                "tests/test_calibration_methods.py"]),
-    "ros": ("maps/ros.py", ["tests/test_maps_ros.py"]),
-    "image": ("maps/image.py", ["tests/test_maps_ros.py"]),
+    "ros": ("maps/ros.py", ["tests/test_maps_ros.py", "tests/test_maps_ros_exact.py"]),
+    "image": ("maps/image.py", ["tests/test_maps_ros.py", "tests/test_maps_image_exact.py"]),
 }
 
 # name -> the only function mutated (a module whose other parts are not core)
