@@ -99,7 +99,10 @@ def test_raster_is_frozen_and_compared_by_identity():
     (b"P5 0 1 255\n", "broken PGM header: width and height must be >= 1, got 0 x 1"),
     (b"P5 1 0 255\n", "broken PGM header: width and height must be >= 1, got 1 x 0"),
     (b"P2 1 1 65536\n0", "broken PGM header: maxval must be in 1..65535, got 65536"),
+    (b"P5 1 1 0\n\x00", "broken PGM header: maxval must be in 1..65535, got 0"),
     (b"P5 1 1 255", "broken PGM header: no whitespace after maxval"),
+    (b"P5 2 2 255\n\x01\x02\x03", "PGM raster too short: 2 x 2 pixels need 4 bytes, the file has 3 after the header"),
+    (b"P2 2 2 255\n1 2 3", "PGM raster too short: 2 x 2 pixels need 4 values, the file has 3"),
     (b"P5 1 1 255#to the end", "broken PGM header: no whitespace after maxval"),
     (b"P5", "broken PGM header: width is missing"),
     (b"P5 abcdefghijklmnopqrstuvwxyz 1 255\n",
@@ -133,6 +136,9 @@ def test_pgm_separators():
     # comments ended by a carriage return, in the header and right after maxval
     assert parse_pgm(b"P2\r#c\r2 1\r#m\r255\r1 2")[0].tolist() == [[1, 2]]
     assert parse_pgm(b"P5 1 1 255#c\r\x07")[0].tolist() == [[7]]
+    # a comment right after the magic number
+    assert parse_pgm(b"P2#c\n1 1 255 7")[0].tolist() == [[7]]
+    assert parse_pgm(b"P5#c\n1 1 255\n\x07")[0].tolist() == [[7]]
     # a Windows line end after a comment, and a comment right after a token
     assert parse_pgm(b"P2 #c\r\n2#w\n1 255 3 4")[0].tolist() == [[3, 4]]
 
@@ -164,6 +170,9 @@ def test_png_16_bit_grey_keeps_16_bits(tmp_path):
     r = read_png(png(tmp_path / "g.png", 3, 1, 16, 0, [b"\x00\x00\x12\x34\xff\xff"]))
     assert (r.bands, r.maxval, r.pixels.dtype) == ("L", 65535, np.uint16)
     assert r.pixels.tolist() == [[0, 0x1234, 65535]]
+    # an image whose brightest sample is below 65535 keeps the same scale
+    r = read_png(png(tmp_path / "d.png", 2, 1, 16, 0, [b"\x00\x07\x12\x34"]))
+    assert (r.maxval, r.pixels.tolist()) == (65535, [[7, 0x1234]])
 
 
 def test_png_16_bit_grey_with_trns_gets_an_alpha_band(tmp_path):
