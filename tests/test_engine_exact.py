@@ -246,25 +246,17 @@ def test_the_anchor_is_the_last_pose_outside_contact(engine):
 
 
 @pytest.mark.parametrize("engine", ENGINES)
-def test_a_grid_one_cell_wide_still_has_walls(binary, engine):
-    # one column of 1/4 m with a border: driving east the body stops against the east border
-    # at x = 0.25 + 0.25 - r (41 steps of gap: touching on the 21st step, as above)
-    world = World(np.zeros((3, 1), bool), 0.25, origin=ORIGIN)
-    x0 = 0.5 - R - 41 * S
-    ex = execute(binary, world, [Drive(50 * S)], Pose(x0, Y, 0.0), rng=1, engine=engine)
+@pytest.mark.parametrize("margin", [0.0, 0.0625])
+def test_a_grid_one_cell_wide_has_its_border_at_its_margin(binary, engine, margin):
+    # one column of 1/4 m with a border: driving east the body stops against the east border at
+    # x = 0.25 + 0.25 + margin - r (41 steps of gap: touching on the 21st step, as above); the
+    # margin of 1/16 m is 512 steps more gap
+    world = World(np.zeros((3, 1), bool), 0.25, origin=ORIGIN, border_margin=margin)
+    wall = 0.5 + margin
+    ex = execute(binary, world, [Drive(50 * S)], Pose(wall - R - 41 * S, Y, 0.0), rng=1,
+                 engine=engine)
     assert (ex.collisions, ex.state.contact_steps) == (1, 5)
-    assert ex.true_pose == Pose(0.5 - R, Y, 0.0)
-
-
-@pytest.mark.parametrize("engine", ENGINES)
-def test_the_border_stands_at_its_margin(binary, engine):
-    # the same drive with the wall 1/16 m outside the grid edge: 0.0625 m = 512 steps more gap,
-    # so the body rests against x = 0.5 + 0.0625 - r
-    world = World(np.zeros((3, 1), bool), 0.25, origin=ORIGIN, border_margin=0.0625)
-    x0 = 0.5625 - R - 41 * S
-    ex = execute(binary, world, [Drive(50 * S)], Pose(x0, Y, 0.0), rng=1, engine=engine)
-    assert (ex.collisions, ex.state.contact_steps) == (1, 5)
-    assert ex.true_pose == Pose(0.5625 - R, Y, 0.0)
+    assert ex.true_pose == Pose(wall - R, Y, 0.0)
 
 
 @pytest.mark.parametrize("engine", ENGINES)
