@@ -2,7 +2,8 @@
 
 ``python tools/mutation_test.py MODULE TEST_FILE...``: gives the run a fresh numba cache copied
 from the one built from the unmutated tree, less the entries of MODULE and of the modules that
-compile MODULE's functions (``CANAV_MUTATION_CACHE``, set by tools/mutation.py), then runs ``pytest -x`` on the test files without doctests.
+compile MODULE's functions (``CANAV_MUTATION_CACHE``, set by tools/mutation.py), then runs
+``pytest -x`` on the test files without doctests.
 Exit status 0 means the mutant survived.
 """
 from __future__ import annotations
