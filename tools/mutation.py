@@ -135,6 +135,9 @@ def _env(name: str) -> dict[str, str]:
     env["PYTHONPATH"] = str(tree(name) / "src")
     env["PYTHONDONTWRITEBYTECODE"] = "1"
     env["CANAV_MUTATION_CACHE"] = str(base_cache(name))
+    module = MODULES[name][0]
+    env["CANAV_MUTATION_STALE"] = ",".join(
+        sorted({Path(module).stem, *(Path(m).stem for m in REJIT.get(module, []))}))
     return env
 
 

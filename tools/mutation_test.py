@@ -2,8 +2,8 @@
 
 ``python tools/mutation_test.py MODULE TEST_FILE...``: gives the run a fresh numba cache copied
 from the one built from the unmutated tree, less the entries of MODULE and of the modules that
-compile MODULE's functions (``CANAV_MUTATION_CACHE``, set by tools/mutation.py), then runs
-``pytest -x`` on the test files without doctests.
+compile MODULE's functions (``CANAV_MUTATION_CACHE``, ``CANAV_MUTATION_STALE``, set by
+tools/mutation.py), then runs ``pytest -x`` on the test files without doctests.
 Exit status 0 means the mutant survived.
 """
 from __future__ import annotations
@@ -15,14 +15,13 @@ import sys
 import tempfile
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from mutation import REJIT  # noqa: E402
-
 
 def main() -> int:
     module, tests = sys.argv[1], sys.argv[2:]
-    stale = {Path(module).stem, *(Path(m).stem for m in REJIT.get(module, []))}
-    base = Path(os.environ["CANAV_MUTATION_CACHE"])   # set by tools/mutation.py
+    # both set by tools/mutation.py, so that this script imports nothing of the tool (an edit of
+    # the tool during a session cannot break the test command and count mutants as killed)
+    stale = set(os.environ["CANAV_MUTATION_STALE"].split(","))
+    base = Path(os.environ["CANAV_MUTATION_CACHE"])
     with tempfile.TemporaryDirectory(prefix="canav-mut-") as tmp:
         cache = Path(tmp) / "numba"
         if base.exists():
