@@ -40,6 +40,16 @@ def frame_indices(t: np.ndarray, *, fps: float = 10.0, speedup: float = 10.0,
 OUTCOME_FRAME = -1
 
 
+def frame_label(fig, ax, title: str | None):
+    """The per-frame text box of an animation (top left), after the title and the layout."""
+    label = ax.text(0.01, 0.99, "", transform=ax.transAxes, va="top", ha="left", fontsize=8,
+                    bbox={"facecolor": "white", "alpha": 0.7, "linewidth": 0}, zorder=10)
+    if title:
+        ax.set_title(title, fontsize=9)
+    fig.tight_layout()
+    return label
+
+
 def animation_figure(result, *, title: str | None = None, crop=None, dpi: float = 80):
     """The figure and an ``update(i)`` function drawing sample ``i`` of the trajectory of
     ``result`` (a :class:`canav.navigation.RunResult`); ``update(OUTCOME_FRAME)`` draws the end
@@ -83,11 +93,7 @@ def animation_figure(result, *, title: str | None = None, crop=None, dpi: float 
     ax.add_patch(body)
     heading, = ax.plot([], [], color="black", linewidth=1.5, zorder=9)
     oheading, = ax.plot([], [], color="tab:blue", linewidth=1.0, zorder=9)
-    label = ax.text(0.01, 0.99, "", transform=ax.transAxes, va="top", ha="left", fontsize=8,
-                    bbox={"facecolor": "white", "alpha": 0.7, "linewidth": 0}, zorder=10)
-    if title:
-        ax.set_title(title, fontsize=9)
-    fig.tight_layout()
+    label = frame_label(fig, ax, title)
 
     def update(i: int):
         final = i == OUTCOME_FRAME

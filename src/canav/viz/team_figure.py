@@ -9,7 +9,7 @@ import numpy as np
 from matplotlib.patches import Circle
 
 from canav.io import atomic_path
-from canav.viz.animation import frame_indices
+from canav.viz.animation import frame_indices, frame_label
 from canav.viz.grid_figure import draw_grid, new_figure
 
 __all__ = ["team_figure", "save_team_animation", "robot_colour"]
@@ -86,11 +86,7 @@ def save_team_animation(result, path, *, fps: float = 10.0, speedup: float = 20.
         ax.add_patch(ghost)
         ax.add_patch(body)
         artists.append((tr, trail, ghost, body))
-    label = ax.text(0.01, 0.99, "", transform=ax.transAxes, va="top", ha="left", fontsize=8,
-                    bbox={"facecolor": "white", "alpha": 0.7, "linewidth": 0}, zorder=10)
-    if title:
-        ax.set_title(title, fontsize=9)
-    fig.tight_layout()
+    label = frame_label(fig, ax, title)
 
     def update(i: int):
         out = []
